@@ -1,0 +1,200 @@
+"""Every clip of one model prepared for vectorised sampling.
+
+One :class:`ClipLibrary` is built per model and shared by all characters of
+that model: it refers to the clips' packed key arrays (stored once, not
+copied).  Clip index ``len(clips)`` is the rest pose.
+
+Per clip and kind (translation, rotation, scale) the joints split in two:
+*constant* joints (no track, or a single key) whose value is precomputed in
+``constant``, and *animated* joints (two or more keys) sampled each frame.
+The key pair around a time is found for all animated tracks at once:
+directly by arithmetic for evenly spaced keys (BVH, baked FBX), corrected by
+one step either way, and by ``searchsorted`` for uneven tracks.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from game import vqs
+from game.model import KINDS, Model, TrackSet
+
+# A track is "even" when every key is within this fraction of a step of its
+# grid position: then the arithmetic index is off by at most one.
+_EVEN_TOLERANCE = 0.25
+
+
+@dataclass
+class AnimatedTracks:
+    """The animated tracks of one kind in one clip (views onto its TrackSet)."""
+
+    joints: np.ndarray    # (a,) joint index per track
+    first: np.ndarray     # (a,) seconds of the first key
+    last: np.ndarray      # (a,) seconds of the last key
+    inv_step: np.ndarray  # (a,) 1 / mean key spacing
+    start: np.ndarray     # (a,) index of the first key in times/values
+    hi: np.ndarray        # (a,) index of the last key that can start a pair
+    times: np.ndarray     # (K,) the clip's key times for this kind
+    values: np.ndarray    # (K, width)
+    uneven: np.ndarray    # (a,) bool: needs searchsorted
+    shifted: np.ndarray | None = None   # times + track * stride, for searchsorted
+    stride: float = 0.0
+    pairs: tuple | None = None          # rotation only: slerp terms of (k, k+1)
+
+    @classmethod
+    def from_tracks(cls, tracks: TrackSet) -> "AnimatedTracks":
+        counts = tracks.counts()
+        keep = np.flatnonzero(counts > 1)
+        start = tracks.offsets[keep]
+        end = tracks.offsets[keep + 1]
+        first, last = tracks.times[start], tracks.times[end - 1]
+        span = last - first
+        inv = np.where(span > 0, (counts[keep] - 1) / np.where(span > 0, span, 1.0), 0.0)
+        out = cls(tracks.joints[keep], first, last, inv, start, end - 2,
+                  tracks.times, tracks.values, np.zeros(len(keep), bool))
+        out._find_uneven(counts[keep])
+        if tracks.values.shape[1] == 4:
+            out.pairs = _slerp_pairs(tracks.values)
+        return out
+
+    def slerp(self, i: np.ndarray, j: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Shortest-path slerp between keys i and j = i + 1 with the
+        precomputed pair terms (same result as :func:`game.vqs.slerp`)."""
+        theta, inv_sin, sign = (np.take(a, i) for a in self.pairs)
+        w0 = np.sin((1.0 - u) * theta) * inv_sin
+        w1 = np.sin(u * theta) * inv_sin * sign
+        out = w0[..., None] * np.take(self.values, i, 0) + w1[..., None] * np.take(self.values, j, 0)
+        out /= np.sqrt(np.einsum("...i,...i->...", out, out))[..., None]
+        return out
+
+    def _find_uneven(self, counts: np.ndarray) -> None:
+        track = np.repeat(np.arange(len(counts)), counts)
+        if len(track) == 0:
+            return
+        keys = np.concatenate([np.arange(a, a + c) for a, c in zip(self.start, counts)]) \
+            if len(counts) < 64 else _ranges(self.start, counts)
+        grid = (self.times[keys] - self.first[track]) * self.inv_step[track]
+        off = np.abs(grid - (keys - self.start[track])) > _EVEN_TOLERANCE
+        self.uneven = np.bincount(track[off], minlength=len(counts)) > 0
+        if self.uneven.any():
+            self.stride = float(self.times[keys].max() - self.times[keys].min()) + 1.0
+            self.shifted = np.full(len(self.times), np.inf)
+            self.shifted[keys] = self.times[keys] + track * self.stride
+
+    def locate(self, seconds: np.ndarray):
+        """Key pair ``(i, j)`` and fraction ``u`` for times ``seconds (n,)`` -> (n, a) each."""
+        tc = np.clip(seconds[:, None], self.first, self.last)
+        i = self.start + ((tc - self.first) * self.inv_step).astype(np.int64)
+        np.clip(i, self.start, self.hi, out=i)
+        if self.shifted is not None:
+            self._search_uneven(tc, i)
+        i += (self.times[i + 1] <= tc) & (i < self.hi)
+        i -= (self.times[i] > tc) & (i > self.start)
+        j = i + 1
+        t0 = self.times[i]
+        u = (tc - t0) / (self.times[j] - t0)
+        return i, j, np.nan_to_num(u, nan=0.0, posinf=0.0, neginf=0.0)
+
+    def _search_uneven(self, tc: np.ndarray, i: np.ndarray) -> None:
+        cols = np.flatnonzero(self.uneven)
+        query = tc[:, cols] + cols * self.stride
+        found = np.searchsorted(self.shifted, query, side="right") - 1
+        i[:, cols] = np.clip(found, self.start[cols], self.hi[cols])
+
+
+def _slerp_pairs(values: np.ndarray):
+    """Angle, 1/sin(angle) and sign of every consecutive key pair (k, k+1).
+
+    The sign is -1 where dot < 0 (the second key is negated: shortest
+    path).  Below ``vqs.NLERP_ANGLE`` the angle is set to a tiny value so
+    the slerp weights become exactly the lerp weights (1 - u, u): nlerp.
+    """
+    q0, q1 = values, np.roll(values, -1, axis=0)
+    sign = np.where(np.einsum("ki,ki->k", q0, q1) < 0, -1.0, 1.0)
+    q1 = q1 * sign[:, None]
+    theta = 2.0 * np.arctan2(np.linalg.norm(q1 - q0, axis=1), np.linalg.norm(q1 + q0, axis=1))
+    theta = np.where(theta < vqs.NLERP_ANGLE, 1e-200, theta)
+    return theta, 1.0 / np.sin(theta), sign
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(s, s + c)`` for each pair, vectorised."""
+    total = int(counts.sum())
+    steps = np.ones(total, dtype=np.int64)
+    heads = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    steps[0] = starts[0]
+    steps[heads[1:]] = starts[1:] - (starts[:-1] + counts[:-1] - 1)
+    return np.cumsum(steps)
+
+
+class ClipLibrary:
+    """A model's clips (plus the rest pose) ready to sample."""
+
+    def __init__(self, model: Model):
+        skeleton = model.skeleton
+        self.joint_count = skeleton.count
+        self.clip_count = len(model.clips)           # the rest pose is clip_count
+        self.durations = np.array([c.duration for c in model.clips] + [0.0])
+        rest = (skeleton.rest_translation, skeleton.rest_rotation, skeleton.rest_scale[:, None])
+        self.constant = []   # per clip: (t (J,3), q (J,4), s (J,))
+        self.animated = []   # per clip: [AnimatedTracks] * 3
+        for clip in list(model.clips) + [None]:
+            const = [r.copy() for r in rest]
+            animated = []
+            for kind in range(3):
+                tracks = clip.tracks(KINDS[kind]) if clip is not None else TrackSet.empty(const[kind].shape[1])
+                single = tracks.counts() == 1
+                const[kind][tracks.joints[single]] = tracks.values[tracks.offsets[:-1][single]]
+                animated.append(AnimatedTracks.from_tracks(tracks))
+            self.constant.append((const[0], const[1], const[2][:, 0]))
+            self.animated.append(animated)
+        self.static_inexact = self._static_inexact(model)
+        self.exact_by_clip = np.zeros((self.clip_count + 1, self.joint_count), bool)
+        for clip, joints in enumerate(self.static_inexact):
+            self.exact_by_clip[clip, joints] = True
+
+    def _static_inexact(self, model: Model) -> list[np.ndarray]:
+        """Per clip (and rest): joints without any track whose rest matrix is
+        not exactly a VQS (non-uniform scale); their matrix is used as is."""
+        skeleton = model.skeleton
+        nonuniform = vqs.from_matrix(skeleton.rest_matrix)[3] if skeleton.count else np.zeros(0, bool)
+        out = []
+        for clip in list(model.clips) + [None]:
+            mask = nonuniform.copy()
+            if clip is not None:
+                mask[clip.animated_joints()] = False
+            out.append(np.flatnonzero(mask))
+        return out
+
+    def sample_into(self, clip: int, seconds: np.ndarray, t: np.ndarray, q: np.ndarray,
+                    s: np.ndarray) -> None:
+        """Write the local VQS of characters playing ``clip`` at ``seconds (n,)``.
+
+        ``t (n, J, 3)``, ``q (n, J, 4)`` (w, x, y, z), ``s (n, J)`` are
+        written whole (they may be views of selected rows).  Times outside a
+        track's keys hold its first/last key; translation and scale lerp,
+        rotation slerps along the shortest path.
+        """
+        const_t, const_q, const_s = self.constant[clip]
+        t[:] = const_t
+        q[:] = const_q
+        s[:] = const_s
+        tracks_t, tracks_q, tracks_s = self.animated[clip]
+        if len(tracks_t.joints):
+            i, j, u = tracks_t.locate(seconds)
+            t[:, tracks_t.joints] = vqs.lerp(np.take(tracks_t.values, i, 0), np.take(tracks_t.values, j, 0), u)
+        if len(tracks_q.joints):
+            i, j, u = tracks_q.locate(seconds)
+            q[:, tracks_q.joints] = tracks_q.slerp(i, j, u)
+        if len(tracks_s.joints):
+            i, j, u = tracks_s.locate(seconds)
+            v0, v1 = tracks_s.values[i, 0], tracks_s.values[j, 0]
+            s[:, tracks_s.joints] = v0 + (v1 - v0) * u
+
+    def sample(self, clip: int, seconds: np.ndarray):
+        """Like :meth:`sample_into`, returning new ``(t, q, s)`` arrays."""
+        n, count = len(seconds), self.joint_count
+        t, q, s = np.empty((n, count, 3)), np.empty((n, count, 4)), np.empty((n, count))
+        self.sample_into(clip, np.asarray(seconds, dtype=np.float64), t, q, s)
+        return t, q, s

@@ -1,0 +1,328 @@
+"""Import a model file through libassimp into plain :class:`game.model.Model` data.
+
+The scene is read through ctypes (layouts from :mod:`game.assimp_abi`), key
+arrays are copied as whole numpy arrays, and the scene is released before
+returning.  Which nodes become joints: every node that is a bone of a mesh
+or the target of an animation channel, all their ancestors below the scene
+root, and end sites (mesh-less leaf nodes under a joint).  The scene root is
+a joint only when it is itself a bone or a channel target (BVH); otherwise
+its transform, and that of any node above the skeleton, is part of world
+space (``Skeleton.root_base``).
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from game import assimp_abi, vqs
+from game.errors import ModelError
+from game.model import FBX_HELPER_MARK, Clip, Mesh, Model, Skeleton, TrackSet
+
+DEFAULT_TICKS_PER_SECOND = 25.0
+IMPORT_FLAGS = 0x8 | 0x8000 | 0x40   # Triangulate | SortByPType | GenSmoothNormals (if absent)
+TRIANGLES = 0x4
+
+
+@dataclass
+class _Nodes:
+    """The whole node tree in depth-first order (parents[i] < i)."""
+
+    names: list[str]
+    parents: list[int]
+    matrices: np.ndarray          # (N, 4, 4) local
+    meshes: list[list[int]]
+    child_count: list[int]
+
+
+def load_model(path: str) -> Model:
+    """Load ``path``; raise :class:`ModelError` naming the file on any problem."""
+    source = os.path.basename(path) or path
+    _check_readable(path)
+    lib = assimp_abi.library()
+    scene_ptr = lib.import_file(os.fsencode(path), IMPORT_FLAGS)
+    if not scene_ptr:
+        raise ModelError(path, f"not a model assimp can read ({lib.error_string().strip()})")
+    try:
+        return _read_scene(scene_ptr.contents, lib, source, path)
+    finally:
+        lib.release_import(scene_ptr)
+
+
+def _check_readable(path: str) -> None:
+    if not os.path.exists(path):
+        raise ModelError(path, "no such file")
+    if os.path.isdir(path):
+        raise ModelError(path, "is a directory, not a model file")
+    if not os.access(path, os.R_OK):
+        raise ModelError(path, "cannot be read (permission denied)")
+    if os.path.getsize(path) == 0:
+        raise ModelError(path, "is empty")
+
+
+def _read_scene(scene, lib, source: str, path: str) -> Model:
+    if not scene.mRootNode:
+        raise ModelError(path, "the file has no scene graph")
+    warnings: list[str] = []
+    nodes = _read_nodes(scene.mRootNode)
+    node_index = {}
+    for i, name in enumerate(nodes.names):
+        if name in node_index:
+            warnings.append(f"duplicate node name '{name}': channels and bones use the first one")
+        else:
+            node_index.setdefault(name, i)
+    raw_meshes = [_read_mesh(scene.mMeshes[m].contents, lib) for m in range(scene.mNumMeshes)]
+    raw_clips = [_read_animation(scene.mAnimations[a].contents, lib, a, node_index, warnings)
+                 for a in range(scene.mNumAnimations)]
+    marked = set()
+    for mesh in raw_meshes:
+        for bone_name in mesh["bone_names"]:
+            if bone_name in node_index:
+                marked.add(node_index[bone_name])
+            else:
+                warnings.append(f"bone '{bone_name}' names no node; its weights are ignored")
+    for clip in raw_clips:
+        marked.update(clip["channels"].keys())
+    joint_nodes = _select_joints(nodes, marked)
+    skeleton, node_to_joint = _build_skeleton(nodes, joint_nodes, warnings)
+    clips = [_build_clip(c, node_to_joint, warnings) for c in raw_clips]
+    meshes = _build_meshes(raw_meshes, nodes, node_index, node_to_joint)
+    return Model(source=source, skeleton=skeleton, clips=clips, meshes=meshes, warnings=warnings)
+
+
+def _read_nodes(root_ptr) -> _Nodes:
+    names, parents, mats, meshes, child_count = [], [], [], [], []
+    stack = [(root_ptr, -1)]
+    while stack:
+        ptr, parent = stack.pop()
+        node = ptr.contents
+        index = len(names)
+        names.append(assimp_abi.ai_string(node.mName))
+        parents.append(parent)
+        mats.append(assimp_abi.matrix4(node.mTransformation))
+        meshes.append([node.mMeshes[k] for k in range(node.mNumMeshes)])
+        child_count.append(node.mNumChildren)
+        for k in reversed(range(node.mNumChildren)):
+            stack.append((node.mChildren[k], index))
+    return _Nodes(names, parents, np.array(mats).reshape(-1, 4, 4), meshes, child_count)
+
+
+def _select_joints(nodes: _Nodes, marked: set[int]) -> list[int]:
+    """Node indices that become joints, in node (parent-first) order."""
+    keep = set()
+    for n in marked:
+        while n >= 0 and n not in keep:
+            if n == 0 and n not in marked:
+                break                          # the scene root stays world space
+            keep.add(n)
+            n = nodes.parents[n]
+    for n, parent in enumerate(nodes.parents):
+        if parent in keep and nodes.child_count[n] == 0 and not nodes.meshes[n]:
+            keep.add(n)                        # end site
+    return sorted(keep)
+
+
+def _world_matrices(nodes: _Nodes) -> np.ndarray:
+    world = np.empty_like(nodes.matrices)
+    for i, p in enumerate(nodes.parents):     # load-time, once per node
+        world[i] = nodes.matrices[i] if p < 0 else world[p] @ nodes.matrices[i]
+    return world
+
+
+def _build_skeleton(nodes: _Nodes, joint_nodes: list[int], warnings: list[str]):
+    node_to_joint = {n: j for j, n in enumerate(joint_nodes)}
+    world = _world_matrices(nodes)
+    parents, bases = [], []
+    for n in joint_nodes:
+        p = nodes.parents[n]
+        parents.append(node_to_joint.get(p, -1))
+        bases.append(world[p] if (p >= 0 and p not in node_to_joint) else np.eye(4))
+    names = [nodes.names[n] for n in joint_nodes]
+    rest = nodes.matrices[joint_nodes] if joint_nodes else np.zeros((0, 4, 4))
+    t, q, s, nonuniform = vqs.from_matrix(rest) if joint_nodes else (
+        np.zeros((0, 3)), np.zeros((0, 4)), np.zeros(0), np.zeros(0, bool))
+    for j in np.flatnonzero(nonuniform):
+        warnings.append(f"joint '{names[j]}': rest transform has non-uniform scale or shear; "
+                        "shown as the closest uniform-scale VQS")
+    has_child = np.zeros(len(names), bool)
+    for p in parents:
+        if p >= 0:
+            has_child[p] = True
+    skeleton = Skeleton(
+        names=names, parents=np.array(parents, dtype=np.int32),
+        rest_translation=t, rest_rotation=q, rest_scale=s, rest_matrix=rest,
+        root_base=np.array(bases).reshape(-1, 4, 4),
+        hidden=np.array([FBX_HELPER_MARK in nm for nm in names], dtype=bool),
+        end_site=~has_child)
+    return skeleton, node_to_joint
+
+
+def _read_animation(anim, lib, index: int, node_index: dict, warnings: list[str]) -> dict:
+    name = assimp_abi.ai_string(anim.mName) or f"clip{index}"
+    tps = float(anim.mTicksPerSecond)
+    defaulted = not tps > 0
+    if defaulted:
+        tps = DEFAULT_TICKS_PER_SECOND
+    layout = lib.layout
+    channels = {}
+    for c in range(anim.mNumChannels):
+        ch = anim.mChannels[c].contents
+        target = assimp_abi.ai_string(ch.mNodeName)
+        node = node_index.get(target)
+        if node is None:
+            warnings.append(f"clip '{name}': channel names no node '{target}'; ignored")
+            continue
+        channels[node] = (
+            assimp_abi.key_arrays(ch.mPositionKeys, ch.mNumPositionKeys, layout.vector_key_stride, 3),
+            assimp_abi.key_arrays(ch.mRotationKeys, ch.mNumRotationKeys, layout.quat_key_stride, 4),
+            assimp_abi.key_arrays(ch.mScalingKeys, ch.mNumScalingKeys, layout.vector_key_stride, 3),
+        )
+    return {"name": name, "duration_ticks": float(anim.mDuration), "tps": tps,
+            "defaulted": defaulted, "channels": channels}
+
+
+def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float) -> TrackSet:
+    """Concatenate one kind of keys of every channel (joint order) into a TrackSet."""
+    joints, times, values = [], [], []
+    for joint, keys in sorted(raw_channels.items()):
+        t, v = keys[kind]
+        if len(t):
+            joints.append(joint)
+            times.append(t)
+            values.append(v)
+    if not joints:
+        return TrackSet.empty(1 if width == 3 and kind == 2 else width)
+    counts = [len(t) for t in times]
+    return TrackSet(joints=np.array(joints, dtype=np.int32),
+                    offsets=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+                    times=np.concatenate(times) / tps, values=np.concatenate(values))
+
+
+def _sort_tracks(tracks: TrackSet, label: str, warnings: list[str]) -> None:
+    """Sort keys by time inside each track (stable), warning where needed."""
+    step = np.diff(tracks.times)
+    inner = np.ones(len(step), bool)
+    inner[tracks.offsets[1:-1] - 1] = False    # steps across track boundaries
+    if not np.any((step < 0) & inner):
+        return
+    for k in range(len(tracks.joints)):        # rare path: once per unsorted track
+        a, b = tracks.offsets[k], tracks.offsets[k + 1]
+        order = np.argsort(tracks.times[a:b], kind="stable")
+        if np.any(np.diff(order) != 1):
+            tracks.times[a:b] = tracks.times[a:b][order]
+            tracks.values[a:b] = tracks.values[a:b][order]
+            warnings.append(f"{label} joint #{tracks.joints[k]}: keys were not sorted by time; sorted")
+
+
+def _uniform_scale(tracks: TrackSet, label: str, warnings: list[str]) -> TrackSet:
+    """Scale keys (K, 3) -> (K, 1): the mean of x, y, z, warning when they differ."""
+    v = tracks.values
+    if v.shape[1] == 3:
+        spread = v.max(axis=1) - v.min(axis=1)
+        bad = spread > 1e-4 * np.maximum(np.abs(v).max(axis=1), 1e-12)
+        if np.any(bad):
+            joints = np.unique(tracks.joints[np.searchsorted(tracks.offsets, np.flatnonzero(bad), "right") - 1])
+            warnings.append(f"{label}: non-uniform scale keys on joints {joints.tolist()}; "
+                            "the mean of x, y, z is used")
+        tracks.values = v.mean(axis=1, keepdims=True)
+    return tracks
+
+
+def _build_clip(raw: dict, node_to_joint: dict, warnings: list[str]) -> Clip:
+    tps = raw["tps"]
+    label = f"clip '{raw['name']}'"
+    by_joint = {node_to_joint[node]: keys for node, keys in raw["channels"].items()}
+    sets = [_pack_kind(by_joint, kind, width, tps) for kind, width in enumerate((3, 4, 3))]
+    for tracks in sets:
+        _sort_tracks(tracks, label, warnings)
+    sets[1].values = vqs.quat_normalize(sets[1].values)
+    sets[2] = _uniform_scale(sets[2], label, warnings)
+    return Clip(name=raw["name"], duration=raw["duration_ticks"] / tps, ticks_per_second=tps,
+                ticks_per_second_defaulted=raw["defaulted"],
+                translation=sets[0], rotation=sets[1], scale=sets[2])
+
+
+def _read_mesh(mesh, lib) -> dict:
+    nv = mesh.mNumVertices
+    bones = []
+    for b in range(mesh.mNumBones):
+        bone = ctypes.cast(mesh.mBones[b], ctypes.POINTER(lib.structs.FixedBone)).contents
+        weights = assimp_abi.float_array(bone.mWeights, bone.mNumWeights, 2, dtype=np.uint32)
+        bones.append((assimp_abi.ai_string(bone.mName), assimp_abi.matrix4(bone.mOffsetMatrix),
+                      weights[:, 0], weights[:, 1].view(np.float32)))
+    uv = mesh.mTextureCoords[0]
+    return {
+        "name": assimp_abi.ai_string(mesh.mName),
+        "triangles": (mesh.mPrimitiveTypes & 0xF) == TRIANGLES,
+        "vertices": assimp_abi.float_array(mesh.mVertices, nv, 3),
+        "normals": assimp_abi.float_array(mesh.mNormals, nv, 3) if mesh.mNormals else np.zeros((nv, 3), np.float32),
+        "uvs": assimp_abi.float_array(uv, nv, 3)[:, :2] if uv else None,
+        "faces": _read_faces(mesh.mFaces, mesh.mNumFaces) if (mesh.mPrimitiveTypes & 0xF) == TRIANGLES else np.zeros((0, 3), np.uint32),
+        "material": int(mesh.mMaterialIndex),
+        "bone_names": [b[0] for b in bones],
+        "bones": bones,
+    }
+
+
+def _read_faces(faces_ptr, count: int) -> np.ndarray:
+    """Triangle indices (F, 3) uint32 of an aiFace array (each face owns a pointer)."""
+    if count == 0:
+        return np.zeros((0, 3), np.uint32)
+    face_dtype = np.dtype([("n", np.uint32), ("pad", np.uint32), ("ptr", np.uint64)])
+    faces = np.frombuffer((ctypes.c_char * (16 * count)).from_address(
+        ctypes.cast(faces_ptr, ctypes.c_void_p).value), dtype=face_dtype)
+    pointers = faces["ptr"]
+    low, high = int(pointers.min()), int(pointers.max()) + 12
+    if _inside_one_mapping(low, high) and (high - low) < 64 * 12 * count + 4096:
+        blob = np.frombuffer((ctypes.c_char * (high - low)).from_address(low), dtype=np.uint8)
+        offsets = (pointers - low).astype(np.int64)[:, None] + np.arange(12, step=4)
+        return blob.view(np.uint8)[(offsets[..., None] + np.arange(4)).reshape(-1)] \
+            .view(np.uint32).reshape(count, 3).copy()
+    out = np.empty((count, 3), np.uint32)
+    for f in range(count):                     # fallback: scattered allocations
+        ctypes.memmove(out[f].ctypes.data, int(pointers[f]), 12)
+    return out
+
+
+def _inside_one_mapping(low: int, high: int) -> bool:
+    """Whether [low, high) lies inside one readable mapping of this process."""
+    try:
+        with open("/proc/self/maps") as maps:
+            for line in maps:
+                span, perms = line.split()[:2]
+                start, end = (int(x, 16) for x in span.split("-"))
+                if start <= low and high <= end:
+                    return perms.startswith("r")
+    except OSError:
+        pass
+    return False
+
+
+def _build_meshes(raw_meshes, nodes: _Nodes, node_index: dict, node_to_joint: dict) -> list[Mesh]:
+    world = None
+    owner = {}
+    for n, mesh_ids in enumerate(nodes.meshes):
+        for m in mesh_ids:
+            owner.setdefault(m, n)
+    out = []
+    for m, raw in enumerate(raw_meshes):
+        if not raw["triangles"] or len(raw["faces"]) == 0:
+            continue
+        if world is None:
+            world = _world_matrices(nodes)
+        node = owner.get(m, 0)
+        bones = [b for b in raw["bones"] if b[0] in node_index]
+        bone_joints = np.array([node_to_joint[node_index[b[0]]] for b in bones], dtype=np.int32)
+        counts = [len(b[2]) for b in bones]
+        out.append(Mesh(
+            name=raw["name"], vertices=raw["vertices"], normals=raw["normals"], uvs=raw["uvs"],
+            faces=raw["faces"], material_index=raw["material"], node_name=nodes.names[node],
+            node_joint=node_to_joint.get(node, -1), node_matrix=world[node],
+            bone_joints=bone_joints,
+            offsets=np.array([b[1] for b in bones]).reshape(-1, 4, 4),
+            weight_vertex=np.concatenate([b[2] for b in bones]) if bones else np.zeros(0, np.uint32),
+            weight_bone=np.repeat(np.arange(len(bones), dtype=np.int32), counts),
+            weight_value=np.concatenate([b[3] for b in bones]) if bones else np.zeros(0, np.float32)))
+    return out
