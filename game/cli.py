@@ -1,0 +1,104 @@
+"""Command line: argument parsing and the non-window modes.
+
+Every failure the user can cause ends as one line on stderr and a non-zero
+exit: 2 for bad arguments, 1 for a file or model problem.  Nothing here
+imports GL; ``--info`` imports neither GL nor the compiled kernels.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_MODEL = os.path.join(HERE, "assets", "models", "animation_with_skeleton.fbx")
+
+
+class UsageError(Exception):
+    """Bad command-line arguments (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):               # one line, no usage dump
+        raise UsageError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="main.py", description="Skeletal animation viewer.")
+    parser.add_argument("model", nargs="?", default=DEFAULT_MODEL,
+                        help="model file (FBX, glTF, BVH, Collada, X, ... anything assimp reads)")
+    parser.add_argument("--clip", help="clip to play or export, by name or index (default: the first)")
+    parser.add_argument("--info", action="store_true",
+                        help="print the joint tree, clips, meshes and warnings, then exit")
+    parser.add_argument("--export-poses", metavar="OUT.json",
+                        help="write world poses at --times as JSON ('-' for stdout), then exit")
+    parser.add_argument("--times", help="comma-separated seconds for --export-poses, e.g. 0,0.5,1.25")
+    return parser
+
+
+def parse_times(text: str | None) -> list[float]:
+    if text is None:
+        raise UsageError("--export-poses needs --times, e.g. --times 0,0.5,1.25")
+    try:
+        times = [float(part) for part in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--times: '{text}' is not a comma-separated list of seconds") from None
+    if not all(math.isfinite(t) for t in times):
+        raise UsageError(f"--times: '{text}' contains a value that is not a finite number")
+    return times
+
+
+def _clip_index(model, key: str | None) -> int:
+    from game.errors import ModelError
+    try:
+        return model.find_clip(key)
+    except KeyError:
+        names = ", ".join(f"[{i}] {c.name}" for i, c in enumerate(model.clips)) or "none"
+        raise ModelError(model.source, f"has no clip '{key}' (clips: {names})") from None
+
+
+def run(argv: list[str]) -> int:
+    args = build_parser().parse_args(argv)
+    if args.info and args.export_poses:
+        raise UsageError("--info and --export-poses cannot be combined")
+    if args.export_poses:
+        times = parse_times(args.times)
+    elif args.times is not None:
+        raise UsageError("--times is only used with --export-poses")
+    from game.loader import load_model
+    model = load_model(args.model)
+    model.source = args.model
+    clip = _clip_index(model, args.clip)
+    if args.export_poses:
+        from game import pose_export
+        pose_export.write_json(pose_export.export_poses(model, clip, times), args.export_poses)
+        return 0
+    from game.info import describe
+    sys.stdout.write(describe(model))
+    if not args.info:
+        # The window comes with the viewer issue; until then the run command
+        # prints the model summary.
+        print("(viewer window not available yet: printed the model summary)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    from game.errors import ModelError
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        return run(argv)
+    except UsageError as exc:
+        print(f"main.py: error: {exc}", file=sys.stderr)
+        return 2
+    except ModelError as exc:
+        print(f"main.py: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:  # never a traceback for the user
+        if os.environ.get("VIEWER_TRACEBACK"):
+            raise
+        target = next((a for a in argv if not a.startswith("-")), "")
+        print(f"main.py: error: {target}: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1

@@ -1,0 +1,7 @@
+"""Skeletal animation viewer: the one entry point.  See README.md."""
+import sys
+
+from game.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())
