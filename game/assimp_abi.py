@@ -122,19 +122,18 @@ def matrix4(m) -> np.ndarray:
         .reshape(4, 4).astype(np.float64)
 
 
-def key_arrays(pointer, count: int, stride: int, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """Copy ``count`` keys of ``stride`` bytes into (times float64 (count,), values float64 (count, width)).
+def copy_keys(pointer, count: int, stride: int, width: int, times: np.ndarray, values: np.ndarray) -> None:
+    """Copy ``count`` keys of ``stride`` bytes into ``times (count,)`` and ``values (count, width)``.
 
     A key is ``double mTime`` followed by ``width`` floats (3 for vectors,
     4 for quaternions in w, x, y, z order), padded to ``stride`` bytes.
     """
-    if count == 0 or not pointer:
-        return np.zeros(0), np.zeros((0, width))
     dtype = np.dtype({"names": ["t", "v"], "formats": ["<f8", ("<f4", (width,))],
                       "offsets": [0, 8], "itemsize": stride})
     address = ctypes.cast(pointer, ctypes.c_void_p).value
     keys = np.frombuffer((ctypes.c_char * (count * stride)).from_address(address), dtype=dtype)
-    return keys["t"].astype(np.float64), keys["v"].astype(np.float64)
+    times[:] = keys["t"]
+    values[:] = keys["v"]
 
 
 def float_array(pointer, count: int, width: int, dtype=np.float32) -> np.ndarray:

@@ -69,18 +69,23 @@ class AnimatedTracks:
         return out
 
     def _find_uneven(self, counts: np.ndarray) -> None:
-        track = np.repeat(np.arange(len(counts)), counts)
-        if len(track) == 0:
+        if len(counts) == 0:
             return
-        keys = np.concatenate([np.arange(a, a + c) for a, c in zip(self.start, counts)]) \
-            if len(counts) < 64 else _ranges(self.start, counts)
-        grid = (self.times[keys] - self.first[track]) * self.inv_step[track]
-        off = np.abs(grid - (keys - self.start[track])) > _EVEN_TOLERANCE
+        track = np.repeat(np.arange(len(counts)), counts)
+        if int(counts.sum()) == len(self.times):        # every track animated: keys in order
+            keys = np.arange(len(self.times))
+            key_times = self.times
+        else:
+            keys = _ranges(self.start, counts)
+            key_times = self.times[keys]
+        grid = (key_times - np.repeat(self.first, counts)) * np.repeat(self.inv_step, counts)
+        off = np.abs(grid - (keys - np.repeat(self.start, counts))) > _EVEN_TOLERANCE
+        if not off.any():
+            return
         self.uneven = np.bincount(track[off], minlength=len(counts)) > 0
-        if self.uneven.any():
-            self.stride = float(self.times[keys].max() - self.times[keys].min()) + 1.0
-            self.shifted = np.full(len(self.times), np.inf)
-            self.shifted[keys] = self.times[keys] + track * self.stride
+        self.stride = float(key_times.max() - key_times.min()) + 1.0
+        self.shifted = np.full(len(self.times), np.inf)
+        self.shifted[keys] = key_times + track * self.stride
 
     def locate(self, seconds: np.ndarray):
         """Key pair ``(i, j)`` and fraction ``u`` for times ``seconds (n,)`` -> (n, a) each."""
@@ -110,11 +115,12 @@ def _slerp_pairs(values: np.ndarray):
     path).  Below ``vqs.NLERP_ANGLE`` the angle is set to a tiny value so
     the slerp weights become exactly the lerp weights (1 - u, u): nlerp.
     """
-    q0, q1 = values, np.roll(values, -1, axis=0)
-    sign = np.where(np.einsum("ki,ki->k", q0, q1) < 0, -1.0, 1.0)
-    q1 = q1 * sign[:, None]
-    theta = 2.0 * np.arctan2(np.linalg.norm(q1 - q0, axis=1), np.linalg.norm(q1 + q0, axis=1))
-    theta = np.where(theta < vqs.NLERP_ANGLE, 1e-200, theta)
+    dot = np.einsum("ki,ki->k", values[:-1], values[1:])
+    sign = np.append(np.where(dot < 0, -1.0, 1.0), 1.0)
+    # arccos loses digits near 0, but there the slerp weights barely depend
+    # on the angle (error ~ angle * its error, below 1e-12).
+    theta = np.append(np.arccos(np.minimum(np.abs(dot), 1.0)), 0.0)
+    theta[theta < vqs.NLERP_ANGLE] = 1e-200
     return theta, 1.0 / np.sin(theta), sign
 
 
@@ -157,8 +163,7 @@ class ClipLibrary:
     def _static_inexact(self, model: Model) -> list[np.ndarray]:
         """Per clip (and rest): joints without any track whose rest matrix is
         not exactly a VQS (non-uniform scale); their matrix is used as is."""
-        skeleton = model.skeleton
-        nonuniform = vqs.from_matrix(skeleton.rest_matrix)[3] if skeleton.count else np.zeros(0, bool)
+        nonuniform = model.skeleton.rest_nonuniform
         out = []
         for clip in list(model.clips) + [None]:
             mask = nonuniform.copy()

@@ -118,10 +118,29 @@ def _select_joints(nodes: _Nodes, marked: set[int]) -> list[int]:
                 break                          # the scene root stays world space
             keep.add(n)
             n = nodes.parents[n]
+    _keep_helper_chains(nodes, keep)
     for n, parent in enumerate(nodes.parents):
         if parent in keep and nodes.child_count[n] == 0 and not nodes.meshes[n]:
             keep.add(n)                        # end site
     return sorted(keep)
+
+
+def _keep_helper_chains(nodes: _Nodes, keep: set[int]) -> None:
+    """A kept FBX helper ``X_$AssimpFbx$_part`` brings the rest of its chain
+    down to the real node ``X`` (a channel often sits mid-chain)."""
+    children: dict[int, list[int]] = {}
+    for n, parent in enumerate(nodes.parents):
+        children.setdefault(parent, []).append(n)
+    stack = [n for n in keep if FBX_HELPER_MARK in nodes.names[n]]
+    while stack:
+        helper = stack.pop()
+        base = nodes.names[helper].split(FBX_HELPER_MARK)[0]
+        for child in children.get(helper, []):
+            name = nodes.names[child]
+            if child not in keep and (name == base or name.startswith(base + FBX_HELPER_MARK)):
+                keep.add(child)
+                if name != base:
+                    stack.append(child)
 
 
 def _world_matrices(nodes: _Nodes) -> np.ndarray:
@@ -155,7 +174,7 @@ def _build_skeleton(nodes: _Nodes, joint_nodes: list[int], warnings: list[str]):
         rest_translation=t, rest_rotation=q, rest_scale=s, rest_matrix=rest,
         root_base=np.array(bases).reshape(-1, 4, 4),
         hidden=np.array([FBX_HELPER_MARK in nm for nm in names], dtype=bool),
-        end_site=~has_child)
+        end_site=~has_child, rest_nonuniform=np.asarray(nonuniform, dtype=bool))
     return skeleton, node_to_joint
 
 
@@ -174,30 +193,33 @@ def _read_animation(anim, lib, index: int, node_index: dict, warnings: list[str]
         if node is None:
             warnings.append(f"clip '{name}': channel names no node '{target}'; ignored")
             continue
-        channels[node] = (
-            assimp_abi.key_arrays(ch.mPositionKeys, ch.mNumPositionKeys, layout.vector_key_stride, 3),
-            assimp_abi.key_arrays(ch.mRotationKeys, ch.mNumRotationKeys, layout.quat_key_stride, 4),
-            assimp_abi.key_arrays(ch.mScalingKeys, ch.mNumScalingKeys, layout.vector_key_stride, 3),
+        channels[node] = (     # (pointer, count, stride) per kind; copied by _pack_kind
+            (ch.mPositionKeys, ch.mNumPositionKeys, layout.vector_key_stride),
+            (ch.mRotationKeys, ch.mNumRotationKeys, layout.quat_key_stride),
+            (ch.mScalingKeys, ch.mNumScalingKeys, layout.vector_key_stride),
         )
     return {"name": name, "duration_ticks": float(anim.mDuration), "tps": tps,
             "defaulted": defaulted, "channels": channels}
 
 
 def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float) -> TrackSet:
-    """Concatenate one kind of keys of every channel (joint order) into a TrackSet."""
-    joints, times, values = [], [], []
-    for joint, keys in sorted(raw_channels.items()):
-        t, v = keys[kind]
-        if len(t):
-            joints.append(joint)
-            times.append(t)
-            values.append(v)
-    if not joints:
-        return TrackSet.empty(1 if width == 3 and kind == 2 else width)
-    counts = [len(t) for t in times]
-    return TrackSet(joints=np.array(joints, dtype=np.int32),
-                    offsets=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
-                    times=np.concatenate(times) / tps, values=np.concatenate(values))
+    """Copy one kind of keys of every channel (joint order) straight into a TrackSet.
+
+    Times become seconds (ticks / tps); values float64 (rotations w, x, y, z).
+    """
+    present = [(joint, keys[kind]) for joint, keys in sorted(raw_channels.items()) if keys[kind][1]]
+    if not present:
+        return TrackSet.empty(1 if kind == 2 else width)
+    counts = np.array([keys[1] for _, keys in present], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    times = np.empty(int(offsets[-1]))
+    values = np.empty((int(offsets[-1]), width))
+    for k, (_, (pointer, count, stride)) in enumerate(present):
+        assimp_abi.copy_keys(pointer, count, stride, width, times[offsets[k]:offsets[k + 1]],
+                             values[offsets[k]:offsets[k + 1]])
+    times /= tps
+    return TrackSet(joints=np.array([j for j, _ in present], dtype=np.int32), offsets=offsets,
+                    times=times, values=values)
 
 
 def _sort_tracks(tracks: TrackSet, label: str, warnings: list[str]) -> None:

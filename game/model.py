@@ -33,6 +33,7 @@ class Skeleton:
     root_base: np.ndarray         # (J, 4, 4)
     hidden: np.ndarray            # bool (J,)
     end_site: np.ndarray          # bool (J,)
+    rest_nonuniform: np.ndarray   # bool (J,): rest_matrix is not exactly a VQS
 
     @property
     def count(self) -> int:
@@ -118,7 +119,9 @@ class Clip:
         return getattr(self, kind)
 
     def animated_joints(self) -> np.ndarray:
-        return np.unique(np.concatenate([self.tracks(k).joints for k in KINDS]))
+        """Sorted joint indices with a track of any kind."""
+        joints = np.concatenate([self.tracks(k).joints for k in KINDS]).astype(np.int64)
+        return np.flatnonzero(np.bincount(joints)) if len(joints) else joints
 
 
 @dataclass

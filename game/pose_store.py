@@ -37,7 +37,8 @@ class CharacterGroup:
     Pose arrays: ``local_t (n, J, 3)``, ``local_q (n, J, 4)`` (w, x, y, z),
     ``local_s (n, J)``, and ``world (n, J, 4, 4)`` written only by the
     hierarchy system.  ``placement (n, 4, 4)`` puts each character in the
-    world (identity by default).
+    world (identity by default).  Each attribute is a view of the first
+    ``count`` rows of a buffer that grows by doubling; write into it in place.
     """
 
     _FIELDS = {"clip": ((), np.int64), "seconds": ((), np.float64), "speed": ((), np.float64),
@@ -46,27 +47,43 @@ class CharacterGroup:
     def __init__(self, model: Model, library: ClipLibrary):
         self.model = model
         self.library = library
-        self.joint_count = model.skeleton.count
+        self.joint_count = j = model.skeleton.count
         self.count = 0
         self.slots: list[CharacterSlot] = []
-        j = self.joint_count
-        self._pose_shapes = {"local_t": (j, 3), "local_q": (j, 4), "local_s": (j,),
-                             "world": (j, 4, 4)}
-        for name, (shape, dtype) in self._FIELDS.items():
-            setattr(self, name, np.zeros((0,) + shape, dtype))
-        for name, shape in self._pose_shapes.items():
-            setattr(self, name, np.zeros((0,) + shape))
+        self._shapes = {name: (shape, dtype) for name, (shape, dtype) in self._FIELDS.items()}
+        self._shapes.update({"local_t": ((j, 3), np.float64), "local_q": ((j, 4), np.float64),
+                             "local_s": ((j,), np.float64), "world": ((j, 4, 4), np.float64)})
+        self._buffers = {name: np.zeros((0,) + shape, dtype) for name, (shape, dtype) in self._shapes.items()}
+
+    def __getattr__(self, name):
+        buffers = self.__dict__.get("_buffers")
+        if buffers is None or name not in buffers:
+            raise AttributeError(name)
+        return buffers[name][:self.count]
+
+    def _reserve(self, rows: int) -> None:
+        capacity = len(self._buffers["clip"])
+        if rows <= capacity:
+            return
+        capacity = max(rows, 2 * capacity, 4)
+        for name, (shape, dtype) in self._shapes.items():
+            grown = np.full((capacity,) + shape, np.nan) if dtype == np.float64 else \
+                np.zeros((capacity,) + shape, dtype)
+            grown[:self.count] = self._buffers[name][:self.count]
+            self._buffers[name] = grown
 
     def add(self, clip: int, seconds: float = 0.0, speed: float = 1.0, playing: bool = True,
             loop: bool = True, placement: np.ndarray | None = None) -> CharacterSlot:
         """Append one character; its pose is NaN until the systems run."""
+        self._reserve(self.count + 1)
+        row = self.count
         values = {"clip": clip, "seconds": seconds, "speed": speed, "playing": playing,
                   "loop": loop, "placement": np.eye(4) if placement is None else placement}
         for name, value in values.items():
-            setattr(self, name, np.concatenate([getattr(self, name), np.asarray(value)[None]]))
-        for name, shape in self._pose_shapes.items():
-            setattr(self, name, np.concatenate([getattr(self, name), np.full((1,) + shape, np.nan)]))
-        slot = CharacterSlot(self, self.count)
+            self._buffers[name][row] = value
+        for name in ("local_t", "local_q", "local_s", "world"):
+            self._buffers[name][row] = np.nan
+        slot = CharacterSlot(self, row)
         self.slots.append(slot)
         self.count += 1
         return slot
@@ -74,10 +91,8 @@ class CharacterGroup:
     def remove(self, slot: CharacterSlot) -> None:
         """Remove a character: the last row moves into its row."""
         row, last = slot.row, self.count - 1
-        for name in list(self._FIELDS) + list(self._pose_shapes):
-            array = getattr(self, name)
-            array[row] = array[last]
-            setattr(self, name, array[:last].copy())
+        for buffer in self._buffers.values():
+            buffer[row] = buffer[last]
         moved = self.slots.pop()
         if moved is not slot:
             moved.row = row

@@ -42,11 +42,13 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
 
 
 def quat_normalize(q: np.ndarray) -> np.ndarray:
-    """Unit quaternions; a zero-length input becomes the identity."""
+    """Unit quaternions; a zero-length (norm <= 1e-12) input becomes the identity."""
     q = np.asarray(q, dtype=np.float64)
-    norm = np.linalg.norm(q, axis=-1, keepdims=True)
-    safe = np.where(norm > 1e-12, norm, 1.0)
-    return np.where(norm > 1e-12, q / safe, IDENTITY_QUAT)
+    norm = np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
+    zero = norm <= 1e-12
+    if np.any(zero):
+        return np.where(zero, IDENTITY_QUAT, q / np.where(zero, 1.0, norm))
+    return q / norm
 
 
 def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:

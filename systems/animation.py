@@ -26,7 +26,7 @@ def advance(group: CharacterGroup, dt: float) -> None:
     wrapped = np.mod(seconds, safe)
     wrapped = np.where(wrapped >= safe, 0.0, wrapped)   # mod of a tiny negative is `safe`
     clamped = np.clip(seconds, 0.0, duration)
-    group.seconds = np.where(group.loop & (duration > 0), wrapped, clamped)
+    group.seconds[:] = np.where(group.loop & (duration > 0), wrapped, clamped)
 
 
 def sample(group: CharacterGroup, reference: bool = False) -> None:

@@ -22,7 +22,8 @@ def skeleton(parents, translations, rotations=None, scales=None, names=None, roo
     return Skeleton(names=names or [f"j{i}" for i in range(count)], parents=parents,
                     rest_translation=t, rest_rotation=q, rest_scale=s,
                     rest_matrix=vqs.to_matrix((t, q, s)), root_base=base,
-                    hidden=np.zeros(count, bool), end_site=~has_child)
+                    hidden=np.zeros(count, bool), end_site=~has_child,
+                    rest_nonuniform=np.zeros(count, bool))
 
 
 def tracks(per_joint: dict, width: int) -> TrackSet:

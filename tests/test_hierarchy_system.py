@@ -112,6 +112,7 @@ def test_unanimated_nonuniform_rest_matrix_is_used_exactly(world):
     stretched = np.diag([1.0, 3.0, 1.0, 1.0])
     stretched[:3, 3] = [1, 0, 0]
     model.skeleton.rest_matrix[1] = stretched      # j1: non-uniform scale, no rotation
+    model.skeleton.rest_nonuniform[1] = True
     world.spawn(model)
     world.step(0.0)
     group = next(iter(world.store))

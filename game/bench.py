@@ -1,0 +1,170 @@
+"""Benchmarks.  ``python -m game.bench {load,update,crowd}``; each prints its
+command and its figures beside the baselines, measured in the same run.
+
+load    cold load of a model (fresh process each run) into ready-to-play data,
+        beside libassimp's bare ``aiImportFile`` of the same file (also fresh
+        processes), and the whole-process time of ``main.py FILE --info``.
+update  animation + propagation per frame for 1 and 1000 characters: the
+        project's kernels, the plain numpy systems, and a naive per-entity
+        esper loop.
+crowd   one figure for N characters (``--json`` for one JSON object).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_FILE = os.path.join(ROOT, "assets", "models", "01_01.bvh")
+
+_COLD_LOAD = """
+import sys, time
+sys.path.insert(0, {root!r})
+from game import assimp_abi
+lib = assimp_abi.library()
+if {bare}:
+    start = time.perf_counter()
+    scene = lib.import_file({path!r}.encode(), 0x8 | 0x8000 | 0x40)
+    lib.release_import(scene)
+else:
+    from game.loader import load_model
+    from game.clip_library import ClipLibrary
+    start = time.perf_counter()
+    ClipLibrary(load_model({path!r}))
+print(time.perf_counter() - start)
+"""
+
+
+def _fresh_process_seconds(path: str, bare: bool) -> float:
+    code = _COLD_LOAD.format(root=ROOT, path=path, bare=bare)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def bench_load(path: str, runs: int) -> dict:
+    bare = [_fresh_process_seconds(path, True) for _ in range(runs)]
+    ours = [_fresh_process_seconds(path, False) for _ in range(runs)]
+    info = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), path, "--info"],
+                       capture_output=True, check=True)
+        info.append(time.perf_counter() - start)
+    return {"file": os.path.basename(path), "runs": runs,
+            "assimp_import_ms": 1e3 * statistics.median(bare),
+            "load_ready_ms": 1e3 * statistics.median(ours),
+            "info_process_ms": 1e3 * statistics.median(info)}
+
+
+def _timed_frames(step, frames: int) -> float:
+    step()                                     # warm-up (compiles kernels on first run)
+    samples = []
+    for _ in range(frames):
+        start = time.perf_counter()
+        step()
+        samples.append(time.perf_counter() - start)
+    return statistics.median(samples)
+
+
+def _world_update(model, characters: int, reference: bool, frames: int) -> float:
+    from game.world import World
+    world = World(reference=reference)
+    try:
+        duration = model.clips[0].duration
+        for k in range(characters):
+            world.spawn(model, seconds=(k * 0.37) % duration, speed=1.0 + 0.01 * (k % 7))
+        return _timed_frames(lambda: world.step(1 / 60), frames)
+    finally:
+        world.close()
+
+
+def _naive_update(model, characters: int, frames: int) -> float:
+    import esper
+    from game import bench_naive
+    name = f"naive-{time.monotonic_ns()}"
+    esper.switch_world(name)
+    try:
+        esper.add_processor(bench_naive.NaiveAnimation(), priority=2)
+        esper.add_processor(bench_naive.NaiveHierarchy(), priority=1)
+        duration = model.clips[0].duration
+        for k in range(characters):
+            bench_naive.spawn(model, 0, (k * 0.37) % duration)
+        return _timed_frames(lambda: esper.process(1 / 60), frames)
+    finally:
+        esper.switch_world("default")
+        esper.delete_world(name)
+
+
+def update_row(model, characters: int, path: str, frames: int) -> dict:
+    joints = model.skeleton.count * characters
+    seconds = {path_name: fn() for path_name, fn in {
+        "kernels": lambda: _world_update(model, characters, False, frames),
+        "numpy": lambda: _world_update(model, characters, True, frames),
+        "naive": lambda: _naive_update(model, characters, max(3, frames // 10)),
+    }.items() if path_name in path}
+    return {"characters": characters, "joints": joints,
+            **{f"{k}_ms": 1e3 * v for k, v in seconds.items()},
+            **{f"{k}_mjps": joints / v / 1e6 for k, v in seconds.items()}}
+
+
+def _print_update(rows: list[dict], joints_per: int) -> None:
+    print(f"animation + propagation per frame, median; {joints_per} joints per character")
+    print(f"{'characters':>10} {'joints':>8} | {'kernels ms':>10} {'M j/s':>7} | "
+          f"{'numpy ms':>9} {'M j/s':>7} | {'naive esper ms':>14} {'M j/s':>7}")
+    for r in rows:
+        print(f"{r['characters']:>10} {r['joints']:>8} | {r['kernels_ms']:>10.3f} {r['kernels_mjps']:>7.2f} | "
+              f"{r['numpy_ms']:>9.3f} {r['numpy_mjps']:>7.2f} | {r['naive_ms']:>14.2f} {r['naive_mjps']:>7.3f}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m game.bench")
+    sub = parser.add_subparsers(dest="what", required=True)
+    load = sub.add_parser("load")
+    load.add_argument("file", nargs="?", default=DEFAULT_FILE)
+    load.add_argument("--runs", type=int, default=7)
+    update = sub.add_parser("update")
+    update.add_argument("file", nargs="?", default=DEFAULT_FILE)
+    update.add_argument("--frames", type=int, default=50)
+    crowd = sub.add_parser("crowd")
+    crowd.add_argument("file", nargs="?", default=DEFAULT_FILE)
+    crowd.add_argument("--characters", type=int, default=1000)
+    crowd.add_argument("--frames", type=int, default=50)
+    crowd.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    command = "python -m game.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    if args.what == "load":
+        r = bench_load(args.file, args.runs)
+        print(f"command: {command}")
+        print(f"file: {r['file']}; median of {r['runs']} fresh processes each")
+        print(f"  assimp bare aiImportFile        {r['assimp_import_ms']:8.1f} ms   (baseline)")
+        print(f"  load into ready-to-play data    {r['load_ready_ms']:8.1f} ms   (target <= 50 ms)")
+        print(f"  whole process: main.py --info   {r['info_process_ms']:8.1f} ms")
+        return 0
+    from game.loader import load_model
+    model = load_model(args.file)
+    if args.what == "update":
+        print(f"command: {command}")
+        print(f"file: {os.path.basename(args.file)}; targets: 1 character <= 0.2 ms, "
+              f"1000 characters <= 5 ms (>= 6 M joints/s)")
+        rows = [update_row(model, n, ("kernels", "numpy", "naive"), args.frames) for n in (1, 1000)]
+        _print_update(rows, model.skeleton.count)
+        return 0
+    row = update_row(model, args.characters, ("kernels",), args.frames)
+    result = {"characters": args.characters, "joints": row["joints"],
+              "ms_per_update": row["kernels_ms"], "joints_per_second": row["kernels_mjps"] * 1e6}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"command: {command}")
+        print(f"{args.characters} characters, {row['joints']} joints: {row['kernels_ms']:.3f} ms per update, "
+              f"{row['kernels_mjps']:.2f} M joints/s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
