@@ -100,6 +100,30 @@ def _naive_update(model, characters: int, frames: int) -> float:
         esper.delete_world(name)
 
 
+_KERNEL_STARTUP = """
+import sys, time
+sys.path.insert(0, {root!r})
+from game.loader import load_model
+model = load_model({path!r})
+start = time.perf_counter()
+import game.kernels
+imported = time.perf_counter()
+from game.world import World
+world = World()
+world.spawn(model)
+print(imported - start, time.perf_counter() - imported)
+"""
+
+
+def kernel_startup(path: str) -> tuple[float, float]:
+    """Seconds to import numba + the kernels, and for the first posed spawn
+    (loads compiled code from numba's cache, compiling only the first time)."""
+    code = _KERNEL_STARTUP.format(root=ROOT, path=path)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    first, second = out.stdout.split()[-2:]
+    return float(first), float(second)
+
+
 def update_row(model, characters: int, path: str, frames: int) -> dict:
     joints = model.skeleton.count * characters
     seconds = {path_name: fn() for path_name, fn in {
@@ -153,6 +177,9 @@ def main(argv=None) -> int:
               f"1000 characters <= 5 ms (>= 6 M joints/s)")
         rows = [update_row(model, n, ("kernels", "numpy", "naive"), args.frames) for n in (1, 1000)]
         _print_update(rows, model.skeleton.count)
+        imported, first = kernel_startup(args.file)
+        print(f"kernel start-up in a fresh process: import numba + kernels {imported * 1e3:.0f} ms, "
+              f"first posed character {first * 1e3:.0f} ms (from numba's on-disk cache)")
         return 0
     row = update_row(model, args.characters, ("kernels",), args.frames)
     result = {"characters": args.characters, "joints": row["joints"],

@@ -30,16 +30,28 @@ class NaivePlayback:
     joints: list = field(default_factory=list)   # entities, parent-first
 
 
+_SHARED: dict = {}
+
+
+def _joint_tracks(model: Model, clip: int, joint: int) -> dict:
+    """Python lists of a joint's keys, made once per model and shared."""
+    key = (id(model), clip, joint)
+    if key not in _SHARED:
+        tracks = {}
+        for kind in KINDS:
+            track = model.clips[clip].tracks(kind).track(joint)
+            if track is not None:
+                tracks[kind] = (track.times.tolist(), track.values.tolist())
+        _SHARED[key] = tracks
+    return _SHARED[key]
+
+
 def spawn(model: Model, clip: int, seconds: float) -> int:
     skeleton = model.skeleton
     character = esper.create_entity()
     playback = NaivePlayback(seconds, model.clips[clip].duration)
     for j in range(skeleton.count):
-        tracks = {}
-        for kind in KINDS:
-            track = model.clips[clip].tracks(kind).track(j)
-            if track is not None:
-                tracks[kind] = (track.times.tolist(), track.values.tolist())
+        tracks = _joint_tracks(model, clip, j)
         parent = int(skeleton.parents[j])
         rest = (tuple(skeleton.rest_translation[j]), tuple(skeleton.rest_rotation[j]),
                 float(skeleton.rest_scale[j]))

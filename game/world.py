@@ -61,12 +61,13 @@ class World:
                 Transform(slot, j), WorldTransform(slot, j), Keyframes(model, j),
                 Parent(joints[parent] if parent >= 0 else None)))
         esper.add_component(character, Character(slot, joints))
-        self._pose_now(group)
+        self._pose_now(group, slice(slot.row, slot.row + 1))
         return character
 
-    def _pose_now(self, group) -> None:
-        animation.sample(group, self.reference)
-        (hierarchy.propagate_numpy if self.reference else hierarchy.propagate)(group)
+    def _pose_now(self, group, rows: slice) -> None:
+        """Pose the new character at once, so the first frame is already right."""
+        animation.sample(group, self.reference, rows)
+        (hierarchy.propagate_numpy if self.reference else hierarchy.propagate)(group, rows)
 
     def despawn(self, character: int) -> None:
         """Remove a character and its joint entities."""

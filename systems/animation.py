@@ -29,23 +29,25 @@ def advance(group: CharacterGroup, dt: float) -> None:
     group.seconds[:] = np.where(group.loop & (duration > 0), wrapped, clamped)
 
 
-def sample(group: CharacterGroup, reference: bool = False) -> None:
-    """Write ``local_t/q/s`` of every character from its clip at its time.
+def sample(group: CharacterGroup, reference: bool = False, rows: slice = slice(None)) -> None:
+    """Write ``local_t/q/s`` of the characters in ``rows`` from their clip at their time.
 
     The compiled kernels do the work; ``reference=True`` uses the plain
     numpy sampler instead (same results; tests and benchmark baseline).
     """
     library = group.library
     sample_into = library.sample_into if reference else functools.partial(kernels.sample_into, library)
-    clips = np.unique(group.clip)
-    if len(clips) == 1:
-        sample_into(int(clips[0]), group.seconds, group.local_t, group.local_q, group.local_s)
+    clip, seconds = group.clip[rows], group.seconds[rows]
+    local_t, local_q, local_s = group.local_t[rows], group.local_q[rows], group.local_s[rows]
+    first = clip[0] if len(clip) else 0
+    if np.all(clip == first):
+        sample_into(int(first), seconds, local_t, local_q, local_s)
         return
-    for clip in clips:                       # one pass per clip in use, not per joint
-        rows = np.flatnonzero(group.clip == clip)
-        t, q, s = (np.empty((len(rows),) + a.shape[1:]) for a in (group.local_t, group.local_q, group.local_s))
-        sample_into(int(clip), group.seconds[rows], t, q, s)
-        group.local_t[rows], group.local_q[rows], group.local_s[rows] = t, q, s
+    for c in np.flatnonzero(np.bincount(clip)):     # one pass per clip in use, not per joint
+        picked = np.flatnonzero(clip == c)
+        t, q, s = (np.empty((len(picked),) + a.shape[1:]) for a in (local_t, local_q, local_s))
+        sample_into(int(c), seconds[picked], t, q, s)
+        local_t[picked], local_q[picked], local_s[picked] = t, q, s
 
 
 class AnimationSystem(esper.Processor):

@@ -36,12 +36,13 @@ class Levels:
             self.steps.append((idx, parents[idx]))
 
 
-def propagate(group: CharacterGroup) -> None:
-    """Write ``group.world`` from the local transforms (compiled kernel)."""
+def propagate(group: CharacterGroup, rows: slice = slice(None)) -> None:
+    """Write ``group.world[rows]`` from the local transforms (compiled kernel)."""
     skeleton = group.model.skeleton
-    kernels.propagate(group.clip, group.local_t, group.local_q, group.local_s, skeleton.parents,
-                      skeleton.root_base, group.placement, group.library.exact_by_clip,
-                      skeleton.rest_matrix, group.world)
+    kernels.propagate(group.clip[rows], group.local_t[rows], group.local_q[rows],
+                      group.local_s[rows], skeleton.parents, skeleton.root_base,
+                      group.placement[rows], group.library.exact_by_clip,
+                      skeleton.rest_matrix, group.world[rows])
 
 
 def local_matrices(group: CharacterGroup) -> np.ndarray:
@@ -54,16 +55,16 @@ def local_matrices(group: CharacterGroup) -> np.ndarray:
     return local
 
 
-def propagate_numpy(group: CharacterGroup) -> None:
+def propagate_numpy(group: CharacterGroup, rows: slice = slice(None)) -> None:
     """Reference: the same result as :func:`propagate`, level by level in numpy."""
-    levels = getattr(group, "levels", None)
+    levels = group.__dict__.get("levels")
     if levels is None:
         levels = group.levels = Levels(group.model.skeleton.parents)
-    local = local_matrices(group)
-    world = group.world
+    local = local_matrices(group)[rows]
+    world = group.world[rows]
     roots = levels.roots
     base = group.model.skeleton.root_base[roots]
-    world[:, roots] = group.placement[:, None] @ base @ local[:, roots]
+    world[:, roots] = group.placement[rows][:, None] @ base @ local[:, roots]
     for idx, parent in levels.steps:
         world[:, idx] = world[:, parent] @ local[:, idx]
 
