@@ -199,3 +199,12 @@ def test_bad_files(tmp_path, content, problem):
     with pytest.raises(ModelError, match=problem) as info:
         load_model(str(path))
     assert str(path) in str(info.value)
+
+
+def test_zero_ticks_per_second_means_25(models):
+    model = load_model(os.path.join(models, "3DS/RotatingCube.3DS"))
+    clip = model.clips[0]
+    assert clip.ticks_per_second_defaulted and clip.ticks_per_second == 25.0
+    assert clip.duration == pytest.approx(7.24)
+    from game.info import describe
+    assert "25 ticks/s (file said 0; default used)" in describe(model)
