@@ -172,6 +172,15 @@ class ClipLibrary:
             out.append(np.flatnonzero(mask))
         return out
 
+    def fill_constant(self, clip: int, t: np.ndarray, q: np.ndarray, s: np.ndarray):
+        """Write the clip's constant values into every row; return its
+        animated tracks (translation, rotation, scale) still to sample."""
+        const_t, const_q, const_s = self.constant[clip]
+        t[:] = const_t
+        q[:] = const_q
+        s[:] = const_s
+        return self.animated[clip]
+
     def sample_into(self, clip: int, seconds: np.ndarray, t: np.ndarray, q: np.ndarray,
                     s: np.ndarray) -> None:
         """Write the local VQS of characters playing ``clip`` at ``seconds (n,)``.
@@ -181,11 +190,7 @@ class ClipLibrary:
         track's keys hold its first/last key; translation and scale lerp,
         rotation slerps along the shortest path.
         """
-        const_t, const_q, const_s = self.constant[clip]
-        t[:] = const_t
-        q[:] = const_q
-        s[:] = const_s
-        tracks_t, tracks_q, tracks_s = self.animated[clip]
+        tracks_t, tracks_q, tracks_s = self.fill_constant(clip, t, q, s)
         if len(tracks_t.joints):
             i, j, u = tracks_t.locate(seconds)
             t[:, tracks_t.joints] = vqs.lerp(np.take(tracks_t.values, i, 0), np.take(tracks_t.values, j, 0), u)

@@ -73,11 +73,7 @@ def sample_rotations(seconds, joints, first, last, inv_step, start, hi, uneven, 
 
 def sample_into(library, clip: int, seconds, t, q, s) -> None:
     """Compiled twin of ``ClipLibrary.sample_into`` (same contract)."""
-    const_t, const_q, const_s = library.constant[clip]
-    t[:] = const_t
-    q[:] = const_q
-    s[:] = const_s
-    tracks_t, tracks_q, tracks_s = library.animated[clip]
+    tracks_t, tracks_q, tracks_s = library.fill_constant(clip, t, q, s)
     if len(tracks_t.joints):
         sample_vectors(seconds, *_track_args(tracks_t), t)
     if len(tracks_q.joints):
