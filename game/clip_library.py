@@ -155,6 +155,8 @@ class ClipLibrary:
                 animated.append(AnimatedTracks.from_tracks(tracks))
             self.constant.append((const[0], const[1], const[2][:, 0]))
             self.animated.append(animated)
+        self.frame_seconds = np.array([_frame_seconds(clip, animated) for clip, animated in
+                                       zip(list(model.clips) + [None], self.animated)])
         self.static_inexact = self._static_inexact(model)
         self.exact_by_clip = np.zeros((self.clip_count + 1, self.joint_count), bool)
         for clip, joints in enumerate(self.static_inexact):
@@ -208,3 +210,22 @@ class ClipLibrary:
         t, q, s = np.empty((n, count, 3)), np.empty((n, count, 4)), np.empty((n, count))
         self.sample_into(clip, np.asarray(seconds, dtype=np.float64), t, q, s)
         return t, q, s
+
+
+def _frame_seconds(clip, animated: list[AnimatedTracks]) -> float:
+    """A clip's frame interval in seconds, for frame numbers and single-frame steps.
+
+    1 / ticks-per-second when the file gives a frame-like rate (<= 240/s:
+    BVH, FBX); otherwise the finest per-track median key spacing (X files
+    count 4800 ticks/s, glTF and Collada 1000); 1/30 s when nothing moves.
+    """
+    if clip is not None and not clip.ticks_per_second_defaulted and clip.ticks_per_second <= 240:
+        return 1.0 / clip.ticks_per_second
+    spacings = []
+    for tracks in animated:
+        for k in range(len(tracks.joints)):            # once per track, at load
+            gaps = np.diff(tracks.times[tracks.start[k]:tracks.hi[k] + 2])
+            gaps = gaps[gaps > 1e-9]
+            if len(gaps):
+                spacings.append(float(np.median(gaps)))
+    return min(spacings) if spacings else 1.0 / 30.0

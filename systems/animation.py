@@ -16,9 +16,10 @@ PRIORITY = 20   # esper runs higher priorities first: animation before hierarchy
 def advance(group: CharacterGroup, dt: float) -> None:
     """Move ``seconds`` by ``dt * speed`` for playing characters.
 
-    Loop wraps into [0, duration) (exactly ``duration`` becomes 0, negative
-    speed wraps from 0 to the end); clamp holds [0, duration].  A clip of
-    zero duration (and the rest pose) stays at 0.
+    Playing in loop mode wraps into [0, duration) (exactly ``duration``
+    becomes 0, negative speed wraps from 0 to the end); clamp mode, and any
+    paused character, holds [0, duration] (so a paused character can show
+    the last frame).  A clip of zero duration (and the rest pose) stays at 0.
     """
     duration = group.library.durations[group.clip]
     seconds = group.seconds + dt * group.speed * group.playing
@@ -26,7 +27,7 @@ def advance(group: CharacterGroup, dt: float) -> None:
     wrapped = np.mod(seconds, safe)
     wrapped = np.where(wrapped >= safe, 0.0, wrapped)   # mod of a tiny negative is `safe`
     clamped = np.clip(seconds, 0.0, duration)
-    group.seconds[:] = np.where(group.loop & (duration > 0), wrapped, clamped)
+    group.seconds[:] = np.where(group.loop & group.playing & (duration > 0), wrapped, clamped)
 
 
 def sample(group: CharacterGroup, reference: bool = False, rows: slice = slice(None)) -> None:
