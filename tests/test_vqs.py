@@ -1,6 +1,6 @@
 """VQS maths: properties (hypothesis) and hand-checked values."""
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, strategies as st
 from hypothesis.extra.numpy import arrays
 
 from builders import axis_angle
@@ -63,7 +63,9 @@ def test_slerp_endpoints_and_unit_length(q0, q1):
 @given(quat, quat, st.floats(0, 1))
 def test_slerp_takes_the_shortest_path(q0, q1, u):
     """Interpolating to -q1 is the same as to q1, and never turns more than
-    the (at most 180 degree) angle between the two rotations."""
+    the (at most 180 degree) angle between the two rotations.  (At exactly
+    180 degrees, dot = 0, both ways round are equally short: excluded.)"""
+    assume(abs(np.dot(q0, q1)) > 1e-6)
     a, b = vqs.slerp(q0, q1, u), vqs.slerp(q0, -q1, u)
     assert min(np.abs(a - b).max(), np.abs(a + b).max()) < 1e-9
     total = 2 * np.arccos(min(1.0, abs(np.dot(q0, q1))))
