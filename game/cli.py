@@ -12,7 +12,7 @@ import os
 import sys
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_MODEL = os.path.join(HERE, "assets", "models", "animation_with_skeleton.fbx")
+DEFAULT_MODEL = os.path.join(HERE, "assets", "models", "Boxing_Toes.bvh")
 
 
 class UsageError(Exception):
@@ -34,7 +34,23 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--export-poses", metavar="OUT.json",
                         help="write world poses at --times as JSON ('-' for stdout), then exit")
     parser.add_argument("--times", help="comma-separated seconds for --export-poses, e.g. 0,0.5,1.25")
+    parser.add_argument("--screenshot", metavar="OUT.png",
+                        help="render one frame offscreen (no display needed) to a PNG, then exit")
+    parser.add_argument("--time", type=float, default=0.0, metavar="T",
+                        help="seconds into the clip for --screenshot (default 0)")
+    parser.add_argument("--size", default="1280x720", metavar="WxH",
+                        help="image size for --screenshot (default 1280x720)")
     return parser
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise UsageError(f"--size: '{text}' is not WIDTHxHEIGHT, e.g. 1280x720") from None
+    if not (1 <= width <= 8192 and 1 <= height <= 8192):
+        raise UsageError(f"--size: {width}x{height} is outside 1x1 .. 8192x8192")
+    return width, height
 
 
 def parse_times(text: str | None) -> list[float]:
@@ -60,12 +76,23 @@ def _clip_index(model, key: str | None) -> int:
 
 def run(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
-    if args.info and args.export_poses:
-        raise UsageError("--info and --export-poses cannot be combined")
+    if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot)) > 1:
+        raise UsageError("use only one of --info, --export-poses and --screenshot")
     if args.export_poses:
         times = parse_times(args.times)
     elif args.times is not None:
         raise UsageError("--times is only used with --export-poses")
+    if not math.isfinite(args.time):
+        raise UsageError("--time must be a finite number of seconds")
+    if args.screenshot:
+        from game import screenshot
+        screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip)
+        return 0
+    if not (args.info or args.export_poses):
+        from game.loader import check_readable
+        check_readable(args.model)
+        from game import app
+        return app.run(args.model, args.clip)
     from game.loader import load_model
     model = load_model(args.model)
     model.source = args.model
@@ -76,10 +103,6 @@ def run(argv: list[str]) -> int:
         return 0
     from game.info import describe
     sys.stdout.write(describe(model))
-    if not args.info:
-        # The window comes with the viewer issue; until then the run command
-        # prints the model summary.
-        print("(viewer window not available yet: printed the model summary)")
     return 0
 
 

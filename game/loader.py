@@ -40,7 +40,7 @@ class _Nodes:
 def load_model(path: str) -> Model:
     """Load ``path``; raise :class:`ModelError` naming the file on any problem."""
     source = os.path.basename(path) or path
-    _check_readable(path)
+    check_readable(path)
     lib = assimp_abi.library()
     scene_ptr = lib.import_file(os.fsencode(path), IMPORT_FLAGS)
     if not scene_ptr:
@@ -51,7 +51,8 @@ def load_model(path: str) -> Model:
         lib.release_import(scene_ptr)
 
 
-def _check_readable(path: str) -> None:
+def check_readable(path: str) -> None:
+    """Raise ModelError unless ``path`` is a readable, non-empty file."""
     if not os.path.exists(path):
         raise ModelError(path, "no such file")
     if os.path.isdir(path):

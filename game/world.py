@@ -29,9 +29,21 @@ class World:
         self.name = name or f"world-{next(_names)}"
         self.store = PoseStore()
         self.reference = reference
+        self.systems: list[tuple[int, object]] = []
         self.activate()
-        esper.add_processor(animation.AnimationSystem(self.store, reference), priority=animation.PRIORITY)
-        esper.add_processor(hierarchy.HierarchySystem(self.store, reference), priority=hierarchy.PRIORITY)
+        self.add_system(animation.AnimationSystem(self.store, reference), animation.PRIORITY)
+        self.add_system(hierarchy.HierarchySystem(self.store, reference), hierarchy.PRIORITY)
+
+    def add_system(self, processor, priority: int) -> None:
+        """Add an esper processor; higher priorities run first in a step."""
+        self.activate()
+        esper.add_processor(processor, priority=priority)
+        self.systems.append((priority, processor))
+        self.systems.sort(key=lambda item: -item[0])
+
+    def system_order(self) -> list[str]:
+        """Class names of the systems in the order one step runs them."""
+        return [type(processor).__name__ for _, processor in self.systems]
 
     def activate(self) -> None:
         """Make this the current esper world."""

@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
 # First-run set-up, called by ./run.sh and ./test.sh; quick when all is in place.
 #   scripts/setup.sh          system library + virtual environment for the viewer
-#   scripts/setup.sh --test   also the real test models (assimp-testmodels)
+#   scripts/setup.sh --test   also the real test models (assimp-testmodels) and
+#                             Mesa's EGL + software OpenGL for offscreen rendering
 # System packages come from apt-get: directly as root, else through sudo, else
 # a one-line message naming what to install.  Python packages are pinned in
 # requirements.txt and installed into .venv/ (re-installed when that file changes).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages=(libassimp5)
+# the model importer, OpenGL and fonts for the window and --screenshot
+packages=(libassimp5 libgl1 libegl1 libfontconfig1 fonts-dejavu-core)
 if [[ "${1:-}" == "--test" ]]; then
-    packages+=(assimp-testmodels)
+    # real test models; Mesa's EGL and software OpenGL for the offscreen render tests
+    packages+=(assimp-testmodels libegl-mesa0 libgl1-mesa-dri)
 fi
 
 say() { echo "setup: $*" >&2; }

@@ -170,7 +170,6 @@ def test_mixed_clips_in_one_group(world):
 
 
 def test_animation_runs_before_hierarchy(world):
-    import esper
-    kinds = [type(p).__name__ for p in esper._processors]
-    assert kinds == ["AnimationSystem", "HierarchySystem"]
-    assert animation.PRIORITY > __import__("systems.hierarchy").hierarchy.PRIORITY
+    assert world.system_order() == ["AnimationSystem", "HierarchySystem"]
+    from systems import hierarchy
+    assert animation.PRIORITY > hierarchy.PRIORITY

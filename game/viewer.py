@@ -1,0 +1,189 @@
+"""The running viewer, without the window: world, input, camera, systems,
+loading, fixed steps and the HUD text.  The window (game/app.py) and the
+offscreen screenshot (game/screenshot.py) both drive one of these.
+
+Per frame: ``tick(elapsed)`` runs 0..max_steps fixed steps of
+``STEP`` seconds (camera control -> overlay and playback control ->
+animation -> hierarchy, as esper processors in that priority order), then
+``draw(width, height)`` renders.  Input is recorded by event handlers into
+``self.input`` only.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import os
+import time
+from dataclasses import dataclass
+
+import esper
+import numpy as np
+
+from components.camera import Camera
+from components.input_state import InputState
+from components.overlays import Overlays
+from components.playback import Playback
+from game import camera_math
+from game.clip_library import ClipLibrary
+from game.errors import ModelError
+from game.frame_clock import FixedStepper
+from game.model import Model
+from game.world import World
+from systems import camera_control, overlay_control, playback_control
+
+STEP = 1.0 / 120.0
+
+
+@dataclass
+class Prepared:
+    """A model loaded and made ready off the main thread."""
+
+    model: Model
+    library: ClipLibrary
+    clip: int
+    bounds: tuple
+
+
+def prepare(path: str, clip_key=None) -> Prepared:
+    """Load, pack the clips, warm the kernels and measure the bounds (thread-safe: no esper)."""
+    from game.framing import skeleton_bounds
+    from game.loader import load_model
+    model = load_model(path)
+    try:
+        clip = model.find_clip(clip_key)
+    except KeyError:
+        names = ", ".join(f"[{i}] {c.name}" for i, c in enumerate(model.clips)) or "none"
+        raise ModelError(path, f"has no clip '{clip_key}' (clips: {names})") from None
+    library = ClipLibrary(model)
+    clip = clip if clip >= 0 else library.clip_count
+    return Prepared(model, library, clip, skeleton_bounds(model, library, clip))
+
+
+def _timed(processor, timings: dict):
+    """Record the wall time of each run of an esper processor (for the HUD)."""
+    run = processor.process
+    name = type(processor).__name__.replace("System", "")
+
+    def process(*args, **kwargs):
+        start = time.perf_counter()
+        run(*args, **kwargs)
+        timings[name] = timings.get(name, 0.0) + time.perf_counter() - start
+    processor.process = process
+    return processor
+
+
+class Viewer:
+    def __init__(self, path: str, clip_key=None, synchronous: bool = False):
+        self.path = path
+        self.world = World()
+        self.input = InputState()
+        self.overlays = Overlays()
+        self.camera = Camera()
+        self.timings: dict[str, float] = {}
+        self.frame_timings: dict[str, float] = {}
+        self.world.activate()
+        esper.create_entity(self.camera, self.input, self.overlays)
+        self._add_systems()
+        self.stepper = FixedStepper(step=STEP)
+        self.character = None
+        self.library = None
+        self.model = None
+        self.fps = 0.0
+        self.render_ms = 0.0
+        self.status = f"loading {os.path.basename(path)} ..."
+        self.error = None
+        self._future = None
+        if synchronous:
+            self._install(prepare(path, clip_key))
+        else:
+            self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+            self._future = self._pool.submit(prepare, path, clip_key)
+
+    def _add_systems(self) -> None:
+        self.world.add_system(camera_control.CameraControlSystem(), camera_control.PRIORITY)
+        self.world.add_system(overlay_control.OverlayControlSystem(), overlay_control.PRIORITY)
+        self.world.add_system(playback_control.PlaybackControlSystem(self.input), playback_control.PRIORITY)
+        for _, processor in self.world.systems:
+            _timed(processor, self.timings)
+
+    def _install(self, prepared: Prepared) -> None:
+        self.world.activate()
+        self.model, self.library = prepared.model, prepared.library
+        self.world.store.groups[id(prepared.model)] = _group(prepared)
+        self.character = self.world.spawn(prepared.model, prepared.clip)
+        low, high = prepared.bounds
+        camera_math.frame_bounds(self.camera, low, high)
+        self.status = ""
+
+    def poll_loading(self) -> None:
+        """Install the model when the loading thread is done (main thread)."""
+        if self._future is None or not self._future.done():
+            return
+        future, self._future = self._future, None
+        try:
+            self._install(future.result())
+        except ModelError as exc:
+            self.error = str(exc)
+            self.status = f"error: {exc}"
+        except Exception as exc:          # never let a bad file take the window down
+            self.error = f"{self.path}: {type(exc).__name__}: {exc}"
+            self.status = f"error: {self.error}"
+
+    def tick(self, elapsed: float) -> int:
+        """Advance wall-clock ``elapsed`` seconds: run the fixed steps due now."""
+        self.poll_loading()
+        if np.isfinite(elapsed) and elapsed > 0:
+            self.fps = 0.9 * self.fps + 0.1 / elapsed if self.fps else 1.0 / elapsed
+        steps = self.stepper.advance(elapsed)
+        self.timings.clear()
+        for k in range(steps):
+            self.world.step(STEP)
+            if k == 0:
+                self.input.end_step()
+        if steps:
+            self.frame_timings = dict(self.timings)
+        return steps
+
+    def step_once(self, dt: float = 0.0) -> None:
+        """Run every system once with ``dt`` (offscreen rendering, tests)."""
+        self.world.step(dt)
+        self.input.end_step()
+
+    def playback(self) -> Playback | None:
+        if self.character is None:
+            return None
+        self.world.activate()
+        return esper.component_for_entity(self.character, Playback)
+
+    def hud_text(self) -> str:
+        systems = "  ".join(f"{name} {seconds * 1e3:.2f}" for name, seconds in self.frame_timings.items())
+        lines = [f"FPS {self.fps:5.1f}   {systems} ms" if self.fps else "FPS -"]
+        if self.render_ms:
+            lines[0] += f"   render {self.render_ms:.2f} ms"
+        playback = self.playback()
+        if playback is not None:
+            lines.append(self._playback_line(playback))
+        lines.append("H: help")
+        return "\n".join(lines)
+
+    def _playback_line(self, playback: Playback) -> str:
+        library = self.library
+        frame_seconds = library.frame_seconds[playback.clip]
+        frame = playback_control.frame_number(playback.seconds, frame_seconds)
+        if playback.rest:
+            clip = "bind (rest) pose"
+        else:
+            clip = f"clip [{playback.clip}] {self.model.clips[playback.clip].name}"
+        state = "playing" if playback.playing else "paused"
+        mode = "loop" if playback.loop else "clamp"
+        return (f"{clip}   {playback.seconds:7.3f} / {playback.duration:.3f} s   frame {frame}   "
+                f"speed {playback.speed:+.2f}x   {mode}   {state}")
+
+    def close(self) -> None:
+        if self._future is not None:
+            self._future.cancel()
+        self.world.close()
+
+
+def _group(prepared: Prepared):
+    from game.pose_store import CharacterGroup
+    return CharacterGroup(prepared.model, prepared.library)

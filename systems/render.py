@@ -1,0 +1,261 @@
+"""Rendering system: draws the world once per frame (after the fixed steps).
+
+3D pass (depth-tested): floor grid and world axes, bones (a line from each
+visible joint to its visible parent), joint cubes (one instanced draw for
+every joint of every character), each joint's local axes.  2D pass: joint
+name labels, HUD, help, and the status line (loading, errors).  One buffer
+per kind, rebuilt from the packed world matrices each frame.  Imports GL:
+only the window and the offscreen renderer use this module.
+"""
+from __future__ import annotations
+
+import esper
+import numpy as np
+import pyglet
+from pyglet import gl
+
+from components.camera import Camera
+from components.overlays import HELP, Overlays
+from game import camera_math, gl_draw
+from game.pose_store import CharacterGroup, PoseStore
+
+BACKGROUND = (0.12, 0.13, 0.16, 1.0)
+GRID_MINOR = (0.30, 0.32, 0.37, 1.0)
+GRID_MAJOR = (0.46, 0.48, 0.55, 1.0)
+AXIS_COLORS = np.array([[0.95, 0.25, 0.25, 1.0], [0.30, 0.90, 0.35, 1.0], [0.30, 0.50, 1.0, 1.0]])
+BONE_COLOR = (0.96, 0.86, 0.55, 1.0)
+JOINT_COLOR = (0.55, 0.75, 1.0)
+ROOT_COLOR = (1.0, 0.45, 0.15)
+END_COLOR = (0.35, 0.90, 0.45)
+LIGHT = np.array([0.4, 0.8, 0.45]) / np.linalg.norm([0.4, 0.8, 0.45])
+MAX_LABELS = 300
+
+
+class _SkeletonLook:
+    """Per-model drawing data: visible joints, bone pairs, colours, sizes."""
+
+    def __init__(self, group: CharacterGroup):
+        skeleton = group.model.skeleton
+        self.visible = skeleton.visible_indices()
+        position = {int(j): k for k, j in enumerate(self.visible)}
+        pairs = [(k, position[p]) for k, j in enumerate(self.visible)
+                 if (p := skeleton.visible_parent(int(j))) >= 0]
+        self.child = np.array([c for c, _ in pairs], dtype=np.int64)
+        self.parent = np.array([p for _, p in pairs], dtype=np.int64)
+        colors = np.tile(JOINT_COLOR, (len(self.visible), 1))
+        colors[skeleton.end_site[self.visible]] = END_COLOR
+        roots = [k for k, j in enumerate(self.visible) if skeleton.visible_parent(int(j)) < 0]
+        colors[roots] = ROOT_COLOR
+        self.colors = colors
+        self.names = [skeleton.names[j] for j in self.visible]
+        self.cube_size = None
+
+    def size_from(self, centers: np.ndarray, extent: float) -> float:
+        """Cube edge from the skeleton's own size (so centimetre and metre
+        models look alike): a quarter of the median bone length, kept within
+        [1.5 %, 4 %] of the character's extent in its first drawn pose
+        (``extent``, the clip's box, when the skeleton is a single point)."""
+        if self.cube_size is None:
+            lengths = np.linalg.norm(centers[self.child] - centers[self.parent], axis=1) \
+                if len(self.child) else np.zeros(0)
+            lengths = lengths[lengths > 1e-9]
+            body = float(np.linalg.norm(np.ptp(centers, axis=0))) if len(centers) > 1 else 0.0
+            body = body if body > 1e-9 else extent
+            bone = float(np.median(lengths)) if len(lengths) else body * 0.05
+            self.cube_size = float(np.clip(0.25 * bone, 0.015 * body, 0.04 * body))
+        return self.cube_size
+
+
+def nice_step(length: float) -> float:
+    """1, 2 or 5 times a power of ten, near ``length``."""
+    power = 10.0 ** np.floor(np.log10(max(length, 1e-12)))
+    for factor in (1.0, 2.0, 5.0, 10.0):
+        if factor * power >= length:
+            return factor * power
+    return 10.0 * power
+
+
+def grid_lines(low: np.ndarray, high: np.ndarray):
+    """Floor grid under the box [low, high] (at its lowest y) and world axes at the origin."""
+    size = float(max(high[0] - low[0], high[2] - low[2], high[1] - low[1], 1e-3))
+    step = nice_step(size / 10.0)
+    half = np.ceil(1.2 * size / step) * step
+    cx = np.round((low[0] + high[0]) / 2 / step) * step
+    cz = np.round((low[2] + high[2]) / 2 / step) * step
+    y = float(low[1])
+    points, colors = [], []
+    for k, offset in enumerate(np.arange(-half, half + step / 2, step)):
+        color = GRID_MAJOR if int(round(offset / step)) % 5 == 0 else GRID_MINOR
+        points += [[cx + offset, y, cz - half], [cx + offset, y, cz + half],
+                   [cx - half, y, cz + offset], [cx + half, y, cz + offset]]
+        colors += [color] * 4
+    axis_length = 2 * step
+    for axis in range(3):
+        tip = np.zeros(3)
+        tip[axis] = axis_length
+        points += [[0, 0, 0], tip.tolist()]
+        colors += [AXIS_COLORS[axis]] * 2
+    return np.array(points), np.array(colors), step
+
+
+class RenderSystem:
+    """Draws the store's characters as seen by the first Camera entity."""
+
+    def __init__(self, store: PoseStore):
+        self.store = store
+        self.lines_program = gl_draw.load_program("lines")
+        self.cubes_program = gl_draw.load_program("cubes")
+        self.grid = gl_draw.LineBuffer(self.lines_program)
+        self.bones = gl_draw.LineBuffer(self.lines_program)
+        self.axes = gl_draw.LineBuffer(self.lines_program)
+        self.cubes = gl_draw.CubeInstances(self.cubes_program)
+        self.looks: dict[int, _SkeletonLook] = {}
+        self._grid_for = None
+        self.grid_step = 1.0
+        self.text_batch = pyglet.graphics.Batch()
+        self.labels: list[pyglet.text.Label] = []
+        self.hud = pyglet.text.Label("", x=10, y=10, anchor_y="top", multiline=True, width=900,
+                                     font_name="monospace", font_size=10, color=(235, 235, 235, 255))
+        self.status = pyglet.text.Label("", font_size=16, anchor_x="center", anchor_y="center",
+                                        color=(255, 235, 160, 255))
+        help_text = "\n".join(f"{keys:<18} {what}" for keys, what in HELP)
+        self.help = pyglet.text.Label(help_text, anchor_x="center", anchor_y="center", multiline=True,
+                                      width=640, font_name="monospace", font_size=11,
+                                      color=(255, 255, 255, 255))
+        self.help_box = pyglet.shapes.Rectangle(0, 0, 680, 24 * len(HELP) + 30, color=(0, 0, 0, 190))
+
+    def _view(self):
+        for _, (camera, overlays) in esper.get_components(Camera, Overlays):
+            return camera, overlays
+        return None, None
+
+    def draw(self, width: int, height: int, hud_text: str = "", status: str = "") -> None:
+        """Draw one frame into the current framebuffer of ``width`` x ``height`` pixels."""
+        if width <= 0 or height <= 0:
+            return                                  # minimised or zero-size window
+        gl.glViewport(0, 0, width, height)
+        gl.glClearColor(*BACKGROUND)
+        gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+        camera, overlays = self._view()
+        if camera is not None:
+            view_proj = camera_math.projection_matrix(camera, width / height) @ camera_math.view_matrix(camera)
+            self._draw_3d(camera, overlays, view_proj)
+            self._draw_labels(overlays, view_proj, width, height)
+        self._draw_text(overlays, width, height, hud_text, status)
+
+    def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray) -> None:
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        gl.glDepthFunc(gl.GL_LEQUAL)
+        self._update_grid(camera)
+        centers, sizes, colors, bone_points, axis_points = self._skeleton_geometry(camera, overlays)
+        self.lines_program.use()
+        gl_draw.set_matrix(self.lines_program, "view_proj", view_proj)
+        if overlays.grid:
+            self.grid.draw()
+        if overlays.bones:
+            self.bones.set(bone_points, BONE_COLOR)
+            self.bones.draw(2.0)
+        if overlays.axes and len(axis_points):
+            self.axes.set(axis_points, np.tile(np.repeat(AXIS_COLORS, 2, axis=0), (len(axis_points) // 6, 1)))
+            self.axes.draw(2.0)
+        self.lines_program.stop()
+        if overlays.joints:
+            self.cubes_program.use()
+            gl_draw.set_matrix(self.cubes_program, "view_proj", view_proj)
+            self.cubes_program["light_dir"] = tuple(LIGHT)
+            self.cubes.set(centers, sizes, colors)
+            self.cubes.draw()
+            self.cubes_program.stop()
+        gl.glDisable(gl.GL_DEPTH_TEST)
+
+    def _update_grid(self, camera: Camera) -> None:
+        if camera.bounds_low is None:
+            return
+        key = (tuple(camera.bounds_low), tuple(camera.bounds_high))
+        if key != self._grid_for:
+            points, colors, self.grid_step = grid_lines(camera.bounds_low, camera.bounds_high)
+            self.grid.set(points, colors)
+            self._grid_for = key
+
+    def _look(self, group: CharacterGroup) -> _SkeletonLook:
+        key = id(group)
+        if key not in self.looks:
+            self.looks[key] = _SkeletonLook(group)
+        return self.looks[key]
+
+    def _skeleton_geometry(self, camera: Camera, overlays: Overlays):
+        """Joint centres/sizes/colours, bone segments and axis segments of every character."""
+        extent = 1.0
+        if camera.bounds_low is not None:
+            extent = float(np.linalg.norm(camera.bounds_high - camera.bounds_low)) or 1.0
+        centers, sizes, colors, bones, axes = [], [], [], [], []
+        for group in self.store:
+            if group.count == 0:
+                continue
+            look = self._look(group)
+            world = group.world[:, look.visible]                    # (n, Jv, 4, 4)
+            c = world[..., :3, 3]
+            size = look.size_from(c[0], extent)
+            centers.append(c.reshape(-1, 3))
+            sizes.append(np.full(c.shape[0] * c.shape[1], size))
+            colors.append(np.tile(look.colors, (group.count, 1)))
+            if overlays.bones and len(look.child):
+                bones.append(np.stack([c[:, look.child], c[:, look.parent]], axis=2).reshape(-1, 3))
+            if overlays.axes:
+                axes.append(self._axis_segments(world, c, 3 * size))
+        join = lambda parts, width: np.concatenate(parts) if parts else np.zeros((0, width))
+        return join(centers, 3), join(sizes, 1).reshape(-1), join(colors, 3), join(bones, 3), join(axes, 3)
+
+    @staticmethod
+    def _axis_segments(world: np.ndarray, centers: np.ndarray, length: float) -> np.ndarray:
+        """(n * Jv * 6, 3): for each joint, segments along its local x, y, z."""
+        basis = world[..., :3, :3]
+        basis = basis / np.maximum(np.linalg.norm(basis, axis=-2, keepdims=True), 1e-12)
+        tips = centers[..., None, :] + length * np.swapaxes(basis, -1, -2)     # (n, Jv, 3 axes, 3)
+        starts = np.broadcast_to(centers[..., None, :], tips.shape)
+        return np.stack([starts, tips], axis=-2).reshape(-1, 3)
+
+    def _draw_labels(self, overlays: Overlays, view_proj: np.ndarray, width: int, height: int) -> None:
+        if not overlays.names:
+            return
+        group = next((g for g in self.store if g.count), None)
+        if group is None:
+            return
+        look = self._look(group)
+        names = look.names[:MAX_LABELS]
+        while len(self.labels) < len(names):
+            self.labels.append(pyglet.text.Label("", font_size=9, color=(255, 255, 210, 255),
+                                                 batch=self.text_batch))
+        centers = group.world[0, look.visible[:len(names)], :3, 3]
+        x, y, depth = camera_math.project(view_proj, centers, width, height).T
+        for k, label in enumerate(self.labels):
+            shown = k < len(names) and bool(-1.0 <= depth[k] <= 1.0)
+            label.visible = bool(shown)
+            if shown:
+                label.text = names[k]
+                label.x, label.y = float(x[k]) + 4, float(y[k]) + 4
+        self.text_batch.draw()
+
+    def _draw_text(self, overlays, width: int, height: int, hud_text: str, status: str) -> None:
+        if overlays is not None and overlays.hud and hud_text:
+            self.hud.text = hud_text
+            self.hud.x, self.hud.y = 10, height - 10
+            self.hud.draw()
+        if status:
+            self.status.text = status
+            self.status.x, self.status.y = width // 2, height // 2
+            self.status.draw()
+        if overlays is not None and overlays.help:
+            self.help_box.x = width // 2 - self.help_box.width // 2
+            self.help_box.y = height // 2 - self.help_box.height // 2
+            self.help_box.draw()
+            self.help.x, self.help.y = width // 2, height // 2
+            self.help.draw()
+
+    def forget(self) -> None:
+        """Drop per-model drawing data (a new model was loaded)."""
+        self.looks.clear()
+        self._grid_for = None
+        for label in self.labels:
+            label.delete()
+        self.labels.clear()

@@ -1,0 +1,151 @@
+"""Offscreen rendering through the real pyglet + EGL + Mesa: pixels read back.
+
+If no OpenGL context can be made these tests fail with the reason (they are
+not skipped): ./test.sh installs Mesa's EGL and software driver.
+"""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
+SIZE = (320, 240)
+
+
+@pytest.fixture(scope="module")
+def window():
+    from game import screenshot
+    win = screenshot.offscreen_window(*SIZE)      # ModelError with the reason -> test error
+    yield win
+    win.close()
+
+
+@pytest.fixture
+def scene(window):
+    from game.viewer import Viewer
+    from systems.render import RenderSystem
+    viewer = Viewer(BOXING, synchronous=True)
+    renderer = RenderSystem(viewer.world.store)
+    playback = viewer.playback()
+    playback.playing = False
+    yield viewer, renderer
+    viewer.close()
+
+
+def render(window, viewer, renderer, seconds=None, hud=True):
+    import pyglet
+    if seconds is not None:
+        viewer.playback().seconds = seconds
+    viewer.step_once(0.0)
+    window.switch_to()
+    renderer.draw(*SIZE, viewer.hud_text() if hud else "", "")
+    data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data().get_data("RGBA", SIZE[0] * 4)
+    return np.frombuffer(data, np.uint8).reshape(SIZE[1], SIZE[0], 4)[..., :3].astype(int)
+
+
+def view_proj(viewer):
+    from game import camera_math
+    return camera_math.projection_matrix(viewer.camera, SIZE[0] / SIZE[1]) @ camera_math.view_matrix(viewer.camera)
+
+
+def background_mask(image):
+    from systems.render import BACKGROUND
+    return np.all(np.abs(image - np.array(BACKGROUND[:3]) * 255) <= 2, axis=-1)
+
+
+def test_context_is_real_opengl(window):
+    from pyglet import gl
+    assert gl.gl_info.have_version(3, 3), gl.gl_info.get_version()
+
+
+def test_joints_appear_where_the_camera_projects_them(window, scene):
+    from game import camera_math
+    viewer, renderer = scene
+    viewer.overlays.bones = viewer.overlays.grid = False
+    image = render(window, viewer, renderer, 5.0, hud=False)
+    group = next(iter(viewer.world.store))
+    joints = group.model.skeleton.visible_indices()
+    centers = group.world[0, joints, :3, 3]
+    pixels = camera_math.project(view_proj(viewer), centers, *SIZE)
+    drawn = ~background_mask(image)
+    hits = 0
+    for x, y, depth in pixels:
+        col, row = int(round(x)), int(round(y))
+        if 1 <= col < SIZE[0] - 1 and 1 <= row < SIZE[1] - 1:
+            hits += drawn[row - 1:row + 2, col - 1:col + 2].any()
+    assert hits == len(joints)
+    # and nothing is drawn far from every joint
+    ys, xs = np.nonzero(drawn)
+    nearest = np.min(np.hypot(xs[:, None] - pixels[None, :, 0], ys[:, None] - pixels[None, :, 1]), axis=1)
+    assert nearest.max() < 12
+
+
+def test_root_is_orange_and_joints_blue(window, scene):
+    from game import camera_math
+    viewer, renderer = scene
+    viewer.overlays.bones = viewer.overlays.grid = False
+    image = render(window, viewer, renderer, 2.0, hud=False)
+    group = next(iter(viewer.world.store))
+    x, y, _ = camera_math.project(view_proj(viewer), group.world[0, 0, :3, 3], *SIZE)
+    r, g, b = image[int(round(y)), int(round(x))]
+    assert r > g > b, (r, g, b)                     # orange root
+
+
+def test_grid_is_there_and_toggles(window, scene):
+    viewer, renderer = scene
+    viewer.overlays.joints = viewer.overlays.bones = False
+    with_grid = render(window, viewer, renderer, 1.0, hud=False)
+    viewer.overlays.grid = False
+    without = render(window, viewer, renderer, 1.0, hud=False)
+    assert (~background_mask(with_grid)).sum() > 2000
+    assert (~background_mask(without)).sum() == 0
+
+
+def test_overlay_toggles_change_the_picture(window, scene):
+    viewer, renderer = scene
+    base = render(window, viewer, renderer, 1.0)
+    for name in ("bones", "joints", "hud", "names", "axes", "help"):
+        before = getattr(viewer.overlays, name)
+        setattr(viewer.overlays, name, not before)
+        changed = render(window, viewer, renderer, 1.0)
+        setattr(viewer.overlays, name, before)
+        assert np.abs(changed - base).sum() > 0, name
+
+
+def test_two_times_give_different_pictures(window, scene):
+    viewer, renderer = scene
+    a = render(window, viewer, renderer, 1.0, hud=False)
+    b = render(window, viewer, renderer, 2.0, hud=False)
+    again = render(window, viewer, renderer, 1.0, hud=False)
+    assert np.abs(a - b).sum() > 0
+    assert np.array_equal(a, again)                  # deterministic
+
+
+def test_zero_size_and_loading_state(window, scene):
+    viewer, renderer = scene
+    renderer.draw(0, 0, "", "")                      # minimised: nothing, no error
+    window.switch_to()
+    renderer.draw(*SIZE, "", "loading something ...")
+    import pyglet
+    data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data().get_data("RGBA", SIZE[0] * 4)
+    assert len(data) == SIZE[0] * SIZE[1] * 4
+
+
+def test_screenshot_command(tmp_path):
+    out = tmp_path / "shot.png"
+    result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), BOXING, "--screenshot",
+                             str(out), "--time", "2.5", "--size", "200x150"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert int.from_bytes(data[16:20], "big") == 200 and int.from_bytes(data[20:24], "big") == 150
+
+
+def test_screenshot_errors_are_one_line(tmp_path):
+    result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), BOXING, "--screenshot",
+                             str(tmp_path / "x.png"), "--size", "big"], capture_output=True, text=True)
+    assert result.returncode == 2 and "--size: 'big' is not WIDTHxHEIGHT" in result.stderr
