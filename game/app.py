@@ -43,7 +43,7 @@ class ViewerWindow:
     def __init__(self, window, viewer, renderer):
         self.window, self.viewer, self.renderer = window, viewer, renderer
         window.push_handlers(self)
-        pyglet.clock.schedule(self.update)
+        self._last = None
 
     # --- input: record only
     def on_key_press(self, symbol, modifiers):
@@ -79,19 +79,16 @@ class ViewerWindow:
     def on_hide(self):
         self.viewer.input.release_all()
 
-    # --- frame
-    def update(self, elapsed):
-        self.viewer.tick(elapsed)
-
+    # --- frame: the fixed steps due, then the picture (pyglet redraws at 60 Hz)
     def on_draw(self):
+        now = time.perf_counter()
+        self.viewer.tick(0.0 if self._last is None else now - self._last)
+        self._last = now
         width, height = self.window.get_framebuffer_size()
         start = time.perf_counter()
         self.renderer.draw(width, height, self.viewer.hud_text(), self.viewer.status)
         self.viewer.render_ms = 1e3 * (time.perf_counter() - start)
         return pyglet.event.EVENT_HANDLED
-
-    def on_resize(self, width, height):
-        return pyglet.event.EVENT_HANDLED    # the renderer sets the viewport every frame
 
 
 def run(path: str, clip_key=None) -> int:
@@ -105,8 +102,9 @@ def run(path: str, clip_key=None) -> int:
                          "run under a desktop session or X server, or use --screenshot") from exc
     viewer = Viewer(path, clip_key)
     renderer = RenderSystem(viewer.world.store)
-    ViewerWindow(window, viewer, renderer)
-    pyglet.app.run()
+    handlers = ViewerWindow(window, viewer, renderer)   # pyglet holds handlers weakly: keep it
+    pyglet.app.run(1 / 60)
+    del handlers
     viewer.close()
     if viewer.error:
         print(f"main.py: error: {viewer.error}", file=sys.stderr)

@@ -120,9 +120,9 @@ class RenderSystem:
                                         color=(255, 235, 160, 255))
         help_text = "\n".join(f"{keys:<18} {what}" for keys, what in HELP)
         self.help = pyglet.text.Label(help_text, anchor_x="center", anchor_y="center", multiline=True,
-                                      width=640, font_name="monospace", font_size=11,
+                                      width=760, font_name="monospace", font_size=11,
                                       color=(255, 255, 255, 255))
-        self.help_box = pyglet.shapes.Rectangle(0, 0, 680, 24 * len(HELP) + 30, color=(0, 0, 0, 190))
+        self.help_box = pyglet.shapes.Rectangle(0, 0, 800, 24 * len(HELP) + 30, color=(0, 0, 0, 190))
 
     def _view(self):
         for _, (camera, overlays) in esper.get_components(Camera, Overlays):

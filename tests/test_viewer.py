@@ -1,0 +1,117 @@
+"""The viewer without a window: frame order, loading off the main thread,
+fixed steps and input handling, the HUD text.  No GL is imported here."""
+import os
+import sys
+
+import pytest
+
+from game.viewer import STEP, Viewer
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
+
+
+@pytest.fixture
+def viewer():
+    v = Viewer(BOXING, synchronous=True)
+    yield v
+    v.close()
+
+
+def test_systems_run_in_a_fixed_order(viewer):
+    assert viewer.world.system_order() == [
+        "CameraControlSystem", "OverlayControlSystem", "PlaybackControlSystem",
+        "AnimationSystem", "HierarchySystem"]
+
+
+def test_the_viewer_logic_imports_no_gl():
+    import subprocess
+    code = ("import sys; sys.path.insert(0, %r); import game.viewer;"
+            "print([m for m in sys.modules if m.startswith('pyglet')])") % ROOT
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_loading_happens_in_the_background():
+    v = Viewer(BOXING)
+    try:
+        assert v.status.startswith("loading Boxing_Toes.bvh")
+        assert v.character is None
+        v._future.result(timeout=60)           # wait for the loading thread (no sleep)
+        v.tick(0.0)
+        assert v.character is not None and v.status == ""
+    finally:
+        v.close()
+
+
+def test_a_failed_load_is_shown_not_raised(tmp_path):
+    bad = tmp_path / "bad.bvh"
+    bad.write_text("HIERARCHY\nnonsense\n")
+    v = Viewer(str(bad))
+    try:
+        v._future.exception(timeout=60)
+        v.tick(0.0)
+        assert v.status.startswith("error: ") and "bad.bvh" in v.status
+        assert v.error
+    finally:
+        v.close()
+
+
+def test_frames_run_fixed_steps_and_clear_presses_once(viewer):
+    playback = viewer.playback()
+    start = playback.seconds
+    assert viewer.tick(1 / 60) == 2
+    assert playback.seconds == pytest.approx(start + 2 * STEP)
+    viewer.input.press("SPACE")
+    viewer.tick(1 / 60)                       # SPACE applied once, not once per step
+    assert not playback.playing
+    assert viewer.input.pressed == []
+    viewer.tick(1 / 600)                      # no step due: presses wait for the next step
+    viewer.input.press("SPACE")
+    assert viewer.tick(1 / 600) == 0
+    assert viewer.input.pressed == ["SPACE"]
+    viewer.tick(1 / 60)
+    assert playback.playing
+
+
+def test_a_long_frame_does_not_jump(viewer):
+    playback = viewer.playback()
+    start = playback.seconds
+    steps = viewer.tick(4.0)                  # a debugger pause
+    assert steps == viewer.stepper.max_steps
+    assert playback.seconds == pytest.approx(start + steps * STEP)
+
+
+def test_held_keys_move_the_camera_every_step(viewer):
+    before = viewer.camera.position.copy()
+    viewer.input.press("W")
+    viewer.tick(1 / 60)
+    viewer.tick(1 / 60)
+    moved = viewer.camera.position - before
+    assert moved @ moved > 0
+    viewer.input.release_all()                # focus lost
+    after = viewer.camera.position.copy()
+    viewer.tick(1 / 60)
+    assert (viewer.camera.position == after).all()
+
+
+def test_hud_text(viewer):
+    viewer.tick(1 / 60)
+    text = viewer.hud_text()
+    assert "clip [0] Motion" in text and "/ 30.680 s" in text
+    assert "frame " in text and "speed +1.00x" in text and "loop" in text and "playing" in text
+    assert "Animation" in text and "Hierarchy" in text
+    viewer.input.press("P")
+    viewer.tick(1 / 60)
+    assert "bind (rest) pose" in viewer.hud_text()
+
+
+def test_camera_starts_framing_the_clip(viewer):
+    from game import camera_math
+    import numpy as np
+    low, high = viewer.camera.bounds_low, viewer.camera.bounds_high
+    corners = np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1])
+                        for z in (low[2], high[2])])
+    vp = camera_math.projection_matrix(viewer.camera, 16 / 9) @ camera_math.view_matrix(viewer.camera)
+    pixels = camera_math.project(vp, corners, 1600, 900)
+    assert np.all((pixels[:, 0] >= 0) & (pixels[:, 0] <= 1600) & (pixels[:, 1] >= 0) & (pixels[:, 1] <= 900))
