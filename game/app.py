@@ -97,9 +97,11 @@ def run(path: str, clip_key=None) -> int:
     from systems.render import RenderSystem
     try:
         window = open_window(f"Skeletal animation viewer - {path}")
-    except pyglet.display.NoSuchDisplayException if hasattr(pyglet, "display") else Exception as exc:
-        raise ModelError("window", f"cannot open a window ({exc}); "
-                         "run under a desktop session or X server, or use --screenshot") from exc
+    except ModelError:
+        raise
+    except Exception as exc:       # NoSuchDisplayException and friends, raised on import
+        raise ModelError("window", f"cannot open a window ({exc}); run it in a desktop "
+                         "session (or under Xvfb), or render offscreen with --screenshot") from exc
     viewer = Viewer(path, clip_key)
     renderer = RenderSystem(viewer.world.store)
     handlers = ViewerWindow(window, viewer, renderer)   # pyglet holds handlers weakly: keep it

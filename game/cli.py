@@ -91,8 +91,7 @@ def run(argv: list[str]) -> int:
     if not (args.info or args.export_poses):
         from game.loader import check_readable
         check_readable(args.model)
-        from game import app
-        return app.run(args.model, args.clip)
+        return _run_window(args.model, args.clip)
     from game.loader import load_model
     model = load_model(args.model)
     model.source = args.model
@@ -104,6 +103,19 @@ def run(argv: list[str]) -> int:
     from game.info import describe
     sys.stdout.write(describe(model))
     return 0
+
+
+def _run_window(model: str, clip) -> int:
+    from game.errors import ModelError
+    hint = ("run it in a desktop session (or under Xvfb), or render offscreen with "
+            "--screenshot OUT.png")
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ModelError("window", f"cannot open a window: no display (DISPLAY is not set); {hint}")
+    try:
+        from game import app          # importing pyglet.window needs the display
+    except Exception as exc:
+        raise ModelError("window", f"cannot open a window ({exc}); {hint}") from exc
+    return app.run(model, clip)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -122,6 +134,6 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # never a traceback for the user
         if os.environ.get("VIEWER_TRACEBACK"):
             raise
-        target = next((a for a in argv if not a.startswith("-")), "")
+        target = next((a for a in argv if not a.startswith("-")), DEFAULT_MODEL)
         print(f"main.py: error: {target}: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1

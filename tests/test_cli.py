@@ -148,3 +148,12 @@ NONUNIFORM_DAE = """<?xml version="1.0" encoding="utf-8"?>
   <scene><instance_visual_scene url="#scene"/></scene>
 </COLLADA>
 """
+
+
+def test_window_without_a_display_is_one_clear_line():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py")], capture_output=True,
+                            text=True, timeout=60, env=env)
+    assert result.returncode == 1
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot open a window: no display" in lines[0] and "--screenshot" in lines[0]
