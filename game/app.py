@@ -79,6 +79,9 @@ class ViewerWindow:
     def on_hide(self):
         self.viewer.input.release_all()
 
+    def on_resize(self, width, height):
+        self.viewer.set_viewport(width, height)   # pyglet's own handler still sets the projection
+
     # --- frame: the fixed steps due, then the picture (pyglet redraws at 60 Hz)
     def on_draw(self):
         now = time.perf_counter()

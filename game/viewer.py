@@ -99,7 +99,8 @@ class Viewer:
             self._future = self._pool.submit(prepare, path, clip_key)
 
     def _add_systems(self) -> None:
-        self.world.add_system(camera_control.CameraControlSystem(), camera_control.PRIORITY)
+        self.camera_system = camera_control.CameraControlSystem()
+        self.world.add_system(self.camera_system, camera_control.PRIORITY)
         self.world.add_system(overlay_control.OverlayControlSystem(), overlay_control.PRIORITY)
         self.world.add_system(playback_control.PlaybackControlSystem(self.input), playback_control.PRIORITY)
         for _, processor in self.world.systems:
@@ -111,8 +112,12 @@ class Viewer:
         self.world.store.groups[id(prepared.model)] = _group(prepared)
         self.character = self.world.spawn(prepared.model, prepared.clip)
         low, high = prepared.bounds
-        camera_math.frame_bounds(self.camera, low, high)
+        camera_math.frame_bounds(self.camera, low, high, self.camera_system.aspect)
         self.status = ""
+
+    def set_viewport(self, width: int, height: int) -> None:
+        """The window's size changed: F (and the first framing) fit this aspect."""
+        self.camera_system.aspect = camera_math.aspect_ratio(width, height)
 
     def poll_loading(self) -> None:
         """Install the model when the loading thread is done (main thread)."""
