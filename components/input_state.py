@@ -17,7 +17,8 @@ class InputState:
 
     ``held``: keys currently down.  ``pressed``: keys pressed since the
     last simulation step, in order (a key pressed and released between two
-    steps still appears).  ``look_dx``/``look_dy``: mouse motion in pixels
+    steps still appears).  ``dropped``: files dropped on the window, not yet
+    opened.  ``look_dx``/``look_dy``: mouse motion in pixels
     while the right button is held (x to the right, y up), accumulated
     since the last step.  ``look_active``: the right button is held.
     """
@@ -27,6 +28,7 @@ class InputState:
     look_dx: float = 0.0
     look_dy: float = 0.0
     look_active: bool = False
+    dropped: list[str] = field(default_factory=list)   # files dropped on the window
 
     def press(self, key: str) -> None:
         self.held.add(key)

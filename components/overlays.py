@@ -44,6 +44,8 @@ HELP = [
     ("G", "floor grid and world axes"),
     ("U", "HUD"),
     ("H / F1", "this help"),
+    ("F5", "reload the file"),
+    ("drop a file", "open it (the current model stays if it fails)"),
     ("Esc", "quit"),
 ]
 

@@ -31,7 +31,7 @@ def open_window(caption: str, size=WINDOW_SIZE, visible: bool = True) -> pyglet.
     for config in _config():
         try:
             return pyglet.window.Window(size[0], size[1], caption=caption, resizable=True,
-                                        visible=visible, config=config)
+                                        visible=visible, config=config, file_drops=True)
         except pyglet.window.NoSuchConfigException as exc:
             last = exc
     raise ModelError("window", f"no usable OpenGL configuration ({last})")
@@ -72,6 +72,9 @@ class ViewerWindow:
         if buttons & pyglet.window.mouse.RIGHT and self.viewer.input.look_active:
             self.viewer.input.look_dx += dx
             self.viewer.input.look_dy += dy
+
+    def on_file_drop(self, x, y, paths):
+        self.viewer.input.dropped.extend(paths)
 
     def on_deactivate(self):
         self.viewer.input.release_all()      # no stuck keys or mouse look after alt-tab

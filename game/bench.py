@@ -1,9 +1,11 @@
 """Benchmarks.  ``python -m game.bench {load,update,crowd}``; each prints its
 command and its figures beside the baselines, measured in the same run.
 
-load    cold load of a model (fresh process each run) into ready-to-play data,
-        beside libassimp's bare ``aiImportFile`` of the same file (also fresh
-        processes), and the whole-process time of ``main.py FILE --info``.
+load    cold load of a model (fresh process each run, the import worker
+        started and ready but not yet used) into ready-to-play data, beside
+        libassimp's bare ``aiImportFile`` of the same file (also fresh
+        processes), the same load without the worker, and the whole-process
+        time of ``main.py FILE --info``.
 update  animation + propagation per frame for 1 and 1000 characters: the
         project's kernels, the plain numpy systems, and a naive per-entity
         esper loop.
@@ -26,29 +28,39 @@ _COLD_LOAD = """
 import sys, time
 sys.path.insert(0, {root!r})
 from game import assimp_abi
-lib = assimp_abi.library()
-if {bare}:
+mode = {mode!r}
+if mode == "bare":
+    lib = assimp_abi.library()
     start = time.perf_counter()
     scene = lib.import_file({path!r}.encode(), 0x8 | 0x8000 | 0x40)
     lib.release_import(scene)
-else:
-    from game.loader import load_model
+elif mode == "in-process":
+    assimp_abi.library()
+    from game.loader import load_model_in_process
     from game.clip_library import ClipLibrary
     start = time.perf_counter()
-    ClipLibrary(load_model({path!r}))
+    ClipLibrary.for_model(load_model_in_process({path!r}))
+else:
+    from game import import_worker
+    from game.loader import load_model
+    from game.clip_library import ClipLibrary
+    import_worker.worker().wait_ready()
+    start = time.perf_counter()
+    ClipLibrary.for_model(load_model({path!r}))
 print(time.perf_counter() - start)
 """
 
 
-def _fresh_process_seconds(path: str, bare: bool) -> float:
-    code = _COLD_LOAD.format(root=ROOT, path=path, bare=bare)
+def _fresh_process_seconds(path: str, mode: str) -> float:
+    code = _COLD_LOAD.format(root=ROOT, path=path, mode=mode)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
 
 
 def bench_load(path: str, runs: int) -> dict:
-    bare = [_fresh_process_seconds(path, True) for _ in range(runs)]
-    ours = [_fresh_process_seconds(path, False) for _ in range(runs)]
+    bare = [_fresh_process_seconds(path, "bare") for _ in range(runs)]
+    ours = [_fresh_process_seconds(path, "worker") for _ in range(runs)]
+    inline = [_fresh_process_seconds(path, "in-process") for _ in range(runs)]
     info = []
     for _ in range(runs):
         start = time.perf_counter()
@@ -58,6 +70,7 @@ def bench_load(path: str, runs: int) -> dict:
     return {"file": os.path.basename(path), "runs": runs,
             "assimp_import_ms": 1e3 * statistics.median(bare),
             "load_ready_ms": 1e3 * statistics.median(ours),
+            "load_in_process_ms": 1e3 * statistics.median(inline),
             "info_process_ms": 1e3 * statistics.median(info)}
 
 
@@ -166,7 +179,9 @@ def main(argv=None) -> int:
         print(f"command: {command}")
         print(f"file: {r['file']}; median of {r['runs']} fresh processes each")
         print(f"  assimp bare aiImportFile        {r['assimp_import_ms']:8.1f} ms   (baseline)")
-        print(f"  load into ready-to-play data    {r['load_ready_ms']:8.1f} ms   (target <= 50 ms)")
+        print(f"  load into ready-to-play data    {r['load_ready_ms']:8.1f} ms   (target <= 50 ms; "
+              "through the warm import worker, first file it imports)")
+        print(f"  the same, inside this process   {r['load_in_process_ms']:8.1f} ms   (no crash isolation)")
         print(f"  whole process: main.py --info   {r['info_process_ms']:8.1f} ms")
         return 0
     from game.loader import load_model

@@ -84,6 +84,8 @@ def run(argv: list[str]) -> int:
         raise UsageError("--times is only used with --export-poses")
     if not math.isfinite(args.time):
         raise UsageError("--time must be a finite number of seconds")
+    from game import import_worker
+    import_worker.prestart()          # its start-up overlaps with ours
     if args.screenshot:
         from game import screenshot
         screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip)

@@ -137,6 +137,13 @@ def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
 class ClipLibrary:
     """A model's clips (plus the rest pose) ready to sample."""
 
+    @classmethod
+    def for_model(cls, model: Model) -> "ClipLibrary":
+        """The model's library, built on first use and kept on the model."""
+        if model.library is None:
+            model.library = cls(model)
+        return model.library
+
     def __init__(self, model: Model):
         skeleton = model.skeleton
         self.joint_count = skeleton.count

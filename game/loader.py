@@ -38,7 +38,19 @@ class _Nodes:
 
 
 def load_model(path: str) -> Model:
-    """Load ``path``; raise :class:`ModelError` naming the file on any problem."""
+    """Load ``path`` safely: in the import worker process (crash, time and
+    memory limits; see game/import_worker.py).  Raises :class:`ModelError`
+    naming the file on any problem."""
+    check_readable(path)
+    from game import import_worker
+    model = import_worker.load(path)
+    model.source = os.path.basename(path) or path
+    return model
+
+
+def load_model_in_process(path: str) -> Model:
+    """Load ``path`` in this process (a malformed file can crash it: the
+    worker and the benchmark's in-process figure use this)."""
     source = os.path.basename(path) or path
     check_readable(path)
     lib = assimp_abi.library()

@@ -158,6 +158,9 @@ class Model:
     clips: list[Clip]
     meshes: list[Mesh]
     warnings: list[str] = field(default_factory=list)
+    # Derived, not file data: the clips packed for sampling (a ClipLibrary),
+    # built once by the import worker or ClipLibrary.for_model.
+    library: object = None
 
     def find_clip(self, key: str | int | None) -> int:
         """Index of a clip by name or index (``None``: the first); -1 if none exist."""

@@ -110,7 +110,7 @@ class PoseStore:
     def group_for(self, model: Model) -> CharacterGroup:
         key = id(model)
         if key not in self.groups:
-            self.groups[key] = CharacterGroup(model, ClipLibrary(model))
+            self.groups[key] = CharacterGroup(model, ClipLibrary.for_model(model))
         return self.groups[key]
 
     def __iter__(self):

@@ -31,6 +31,7 @@ from game.world import World
 from systems import camera_control, overlay_control, playback_control
 
 STEP = 1.0 / 120.0
+ERROR_SECONDS = 8.0     # how long a failed load's message stays over a playing model
 
 
 @dataclass
@@ -53,7 +54,7 @@ def prepare(path: str, clip_key=None) -> Prepared:
     except KeyError:
         names = ", ".join(f"[{i}] {c.name}" for i, c in enumerate(model.clips)) or "none"
         raise ModelError(path, f"has no clip '{clip_key}' (clips: {names})") from None
-    library = ClipLibrary(model)
+    library = ClipLibrary.for_model(model)
     clip = clip if clip >= 0 else library.clip_count
     return Prepared(model, library, clip, skeleton_bounds(model, library, clip))
 
@@ -89,14 +90,29 @@ class Viewer:
         self.model = None
         self.fps = 0.0
         self.render_ms = 0.0
-        self.status = f"loading {os.path.basename(path)} ..."
+        self.status = ""
+        self._status_age = 0.0
         self.error = None
         self._future = None
+        self._loading_path = None
+        self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
         if synchronous:
             self._install(prepare(path, clip_key))
         else:
-            self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
-            self._future = self._pool.submit(prepare, path, clip_key)
+            self.open(path, clip_key)
+
+    def open(self, path: str, clip_key=None) -> None:
+        """Start loading ``path`` in the background; the current model keeps
+        playing until it is ready (and stays if the load fails)."""
+        if self._future is not None:
+            self._future.cancel()
+        self._loading_path = path
+        self.status = f"loading {os.path.basename(path)} ..."
+        self._future = self._pool.submit(prepare, path, clip_key)
+
+    def reload(self) -> None:
+        """Load the current file again (F5)."""
+        self.open(self.path)
 
     def _add_systems(self) -> None:
         self.camera_system = camera_control.CameraControlSystem()
@@ -108,6 +124,10 @@ class Viewer:
 
     def _install(self, prepared: Prepared) -> None:
         self.world.activate()
+        if self.character is not None:
+            self.world.despawn(self.character)
+            self.world.store.groups.clear()
+            self.character = None
         self.model, self.library = prepared.model, prepared.library
         self.world.store.groups[id(prepared.model)] = _group(prepared)
         self.character = self.world.spawn(prepared.model, prepared.clip)
@@ -124,20 +144,46 @@ class Viewer:
         if self._future is None or not self._future.done():
             return
         future, self._future = self._future, None
+        path, self._loading_path = self._loading_path, None
         try:
             self._install(future.result())
+            self.path = path
+            self.error = None
         except ModelError as exc:
-            self.error = str(exc)
-            self.status = f"error: {exc}"
+            self._failed(str(exc))
         except Exception as exc:          # never let a bad file take the window down
-            self.error = f"{self.path}: {type(exc).__name__}: {exc}"
-            self.status = f"error: {self.error}"
+            self._failed(f"{path}: {type(exc).__name__}: {exc}")
+
+    def _open_requested(self) -> None:
+        """Files dropped on the window, and F5, recorded by the event handlers."""
+        if self.input.dropped:
+            path = self.input.dropped[-1]
+            self.input.dropped.clear()
+            self.open(path)
+        if "F5" in self.input.pressed:
+            self.input.pressed[:] = [k for k in self.input.pressed if k != "F5"]
+            self.reload()
+
+    def _expire_status(self, elapsed: float) -> None:
+        if self.status.startswith("error") and self._future is None:
+            self._status_age += elapsed
+            if self._status_age > ERROR_SECONDS:
+                self.status = ""
+
+    def _failed(self, message: str) -> None:
+        """Show a failed load; the model already shown (if any) keeps playing."""
+        self.error = message
+        keep = " (still showing the previous model)" if self.character is not None else ""
+        self.status = f"error: {message}{keep}"
+        self._status_age = 0.0
 
     def tick(self, elapsed: float) -> int:
         """Advance wall-clock ``elapsed`` seconds: run the fixed steps due now."""
         self.poll_loading()
+        self._open_requested()
         if np.isfinite(elapsed) and elapsed > 0:
             self.fps = 0.9 * self.fps + 0.1 / elapsed if self.fps else 1.0 / elapsed
+            self._expire_status(elapsed)
         steps = self.stepper.advance(elapsed)
         self.timings.clear()
         for k in range(steps):
@@ -186,6 +232,7 @@ class Viewer:
     def close(self) -> None:
         if self._future is not None:
             self._future.cancel()
+        self._pool.shutdown(wait=False, cancel_futures=True)
         self.world.close()
 
 

@@ -115,3 +115,46 @@ def test_camera_starts_framing_the_clip(viewer):
     vp = camera_math.projection_matrix(viewer.camera, 16 / 9) @ camera_math.view_matrix(viewer.camera)
     pixels = camera_math.project(vp, corners, 1600, 900)
     assert np.all((pixels[:, 0] >= 0) & (pixels[:, 0] <= 1600) & (pixels[:, 1] >= 0) & (pixels[:, 1] <= 900))
+
+
+def test_dropping_a_bad_file_keeps_the_model_playing(viewer, tmp_path):
+    bad = tmp_path / "broken.fbx"
+    bad.write_bytes(b"\x00\x01 definitely not fbx" * 50)
+    before = viewer.character
+    viewer.input.dropped.append(str(bad))
+    viewer.tick(1 / 60)
+    assert viewer.status.startswith("loading broken.fbx")
+    viewer._future.exception(timeout=60)
+    seconds = viewer.playback().seconds
+    viewer.tick(1 / 60)
+    assert viewer.status.startswith("error: ") and "broken.fbx" in viewer.status
+    assert "still showing the previous model" in viewer.status
+    assert viewer.character == before
+    viewer.tick(1 / 60)
+    assert viewer.playback().seconds > seconds             # still playing
+    for _ in range(int(9 * 60)):
+        viewer.tick(1 / 60)
+    assert viewer.status == ""                              # the message goes away
+
+
+def test_dropping_a_good_file_replaces_the_model(viewer):
+    import esper
+    from components.hierarchy import Joint
+    other = os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx")
+    viewer.input.dropped.append(other)
+    viewer.tick(1 / 60)
+    viewer._future.result(timeout=60)
+    viewer.tick(1 / 60)
+    assert viewer.model.source == "animation_with_skeleton.fbx" and viewer.path == other
+    viewer.world.activate()
+    assert len(esper.get_component(Joint)) == viewer.model.skeleton.count   # the old joints are gone
+    assert viewer.world.store.groups and len(viewer.world.store.groups) == 1
+
+
+def test_f5_reloads(viewer):
+    viewer.input.press("F5")
+    viewer.tick(1 / 60)
+    assert viewer.status.startswith("loading Boxing_Toes.bvh")
+    viewer._future.result(timeout=60)
+    viewer.tick(1 / 60)
+    assert viewer.status == "" and viewer.character is not None
