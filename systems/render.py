@@ -36,6 +36,7 @@ class _SkeletonLook:
 
     def __init__(self, group: CharacterGroup):
         skeleton = group.model.skeleton
+        self.group = group
         self.visible = skeleton.visible_indices()
         position = {int(j): k for k, j in enumerate(self.visible)}
         pairs = [(k, position[p]) for k, j in enumerate(self.visible)
@@ -137,6 +138,7 @@ class RenderSystem:
         gl.glClearColor(*BACKGROUND)
         gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
         camera, overlays = self._view()
+        self._prune_looks()
         if camera is not None:
             view_proj = camera_math.projection_matrix(camera, width / height) @ camera_math.view_matrix(camera)
             self._draw_3d(camera, overlays, view_proj)
@@ -179,9 +181,16 @@ class RenderSystem:
 
     def _look(self, group: CharacterGroup) -> _SkeletonLook:
         key = id(group)
-        if key not in self.looks:
-            self.looks[key] = _SkeletonLook(group)
-        return self.looks[key]
+        look = self.looks.get(key)
+        if look is None or look.group is not group:
+            look = self.looks[key] = _SkeletonLook(group)
+        return look
+
+    def _prune_looks(self) -> None:
+        """Forget drawing data of groups no longer in the store (a model was replaced)."""
+        alive = {id(group) for group in self.store}
+        for key in [k for k in self.looks if k not in alive]:
+            del self.looks[key]
 
     def _skeleton_geometry(self, camera: Camera, overlays: Overlays):
         """Joint centres/sizes/colours, bone segments and axis segments of every character."""
