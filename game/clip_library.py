@@ -84,8 +84,11 @@ class AnimatedTracks:
             return
         self.uneven = np.bincount(track[off], minlength=len(counts)) > 0
         self.stride = float(key_times.max() - key_times.min()) + 1.0
-        self.shifted = np.full(len(self.times), np.inf)
-        self.shifted[keys] = key_times + track * self.stride
+        shifted = np.full(len(self.times), -np.inf)
+        shifted[keys] = key_times + track * self.stride
+        # keys of single-key tracks (not searched) carry the previous value, so
+        # the array stays sorted for searchsorted
+        self.shifted = np.maximum.accumulate(shifted)
 
     def locate(self, seconds: np.ndarray):
         """Key pair ``(i, j)`` and fraction ``u`` for times ``seconds (n,)`` -> (n, a) each."""

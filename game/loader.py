@@ -19,6 +19,7 @@ import numpy as np
 
 from game import assimp_abi, vqs
 from game.errors import ModelError
+from game.sanitize import sanitize_model
 from game.model import FBX_HELPER_MARK, Clip, Mesh, Model, Skeleton, TrackSet
 
 DEFAULT_TICKS_PER_SECOND = 25.0
@@ -58,9 +59,10 @@ def load_model_in_process(path: str) -> Model:
     if not scene_ptr:
         raise ModelError(path, f"not a model assimp can read ({lib.error_string().strip()})")
     try:
-        return _read_scene(scene_ptr.contents, lib, source, path)
+        model = _read_scene(scene_ptr.contents, lib, source, path)
     finally:
         lib.release_import(scene_ptr)
+    return sanitize_model(model)        # keys sorted, finite, unit quaternions, ...
 
 
 def check_readable(path: str) -> None:
@@ -194,7 +196,7 @@ def _build_skeleton(nodes: _Nodes, joint_nodes: list[int], warnings: list[str]):
 def _read_animation(anim, lib, index: int, node_index: dict, warnings: list[str]) -> dict:
     name = assimp_abi.ai_string(anim.mName) or f"clip{index}"
     tps = float(anim.mTicksPerSecond)
-    defaulted = not tps > 0
+    defaulted = not (np.isfinite(tps) and tps > 0)
     if defaulted:
         tps = DEFAULT_TICKS_PER_SECOND
     layout = lib.layout
@@ -235,22 +237,6 @@ def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float) -> TrackSe
                     times=times, values=values)
 
 
-def _sort_tracks(tracks: TrackSet, label: str, warnings: list[str]) -> None:
-    """Sort keys by time inside each track (stable), warning where needed."""
-    step = np.diff(tracks.times)
-    inner = np.ones(len(step), bool)
-    inner[tracks.offsets[1:-1] - 1] = False    # steps across track boundaries
-    if not np.any((step < 0) & inner):
-        return
-    for k in range(len(tracks.joints)):        # rare path: once per unsorted track
-        a, b = tracks.offsets[k], tracks.offsets[k + 1]
-        order = np.argsort(tracks.times[a:b], kind="stable")
-        if np.any(np.diff(order) != 1):
-            tracks.times[a:b] = tracks.times[a:b][order]
-            tracks.values[a:b] = tracks.values[a:b][order]
-            warnings.append(f"{label} joint #{tracks.joints[k]}: keys were not sorted by time; sorted")
-
-
 def _uniform_scale(tracks: TrackSet, label: str, warnings: list[str]) -> TrackSet:
     """Scale keys (K, 3) -> (K, 1): the mean of x, y, z, warning when they differ."""
     v = tracks.values
@@ -270,9 +256,6 @@ def _build_clip(raw: dict, node_to_joint: dict, warnings: list[str]) -> Clip:
     label = f"clip '{raw['name']}'"
     by_joint = {node_to_joint[node]: keys for node, keys in raw["channels"].items()}
     sets = [_pack_kind(by_joint, kind, width, tps) for kind, width in enumerate((3, 4, 3))]
-    for tracks in sets:
-        _sort_tracks(tracks, label, warnings)
-    sets[1].values = vqs.quat_normalize(sets[1].values)
     sets[2] = _uniform_scale(sets[2], label, warnings)
     return Clip(name=raw["name"], duration=raw["duration_ticks"] / tps, ticks_per_second=tps,
                 ticks_per_second_defaulted=raw["defaulted"],

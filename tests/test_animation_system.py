@@ -173,3 +173,24 @@ def test_animation_runs_before_hierarchy(world):
     assert world.system_order() == ["AnimationSystem", "HierarchySystem"]
     from systems import hierarchy
     assert animation.PRIORITY > hierarchy.PRIORITY
+
+
+def test_numpy_and_kernel_agree_on_a_real_file_with_uneven_tracks(models):
+    """BCN_Epileptic.X mixes uneven and single-key tracks of the same kind."""
+    import os
+    from game.loader import load_model
+    model = load_model(os.path.join(models, "X/BCN_Epileptic.X"))
+    library = ClipLibrary.for_model(model)
+    assert any(t.uneven.any() for t in library.animated[0])
+    times = np.linspace(-0.5, 3.8, 47)
+    n, count = len(times), model.skeleton.count
+    outputs = []
+    for reference in (True, False):
+        t, q, s = np.full((n, count, 3), np.nan), np.full((n, count, 4), np.nan), np.full((n, count), np.nan)
+        if reference:
+            library.sample_into(0, times, t, q, s)
+        else:
+            kernels.sample_into(library, 0, times, t, q, s)
+        outputs.append((t, q, s))
+    for a, b in zip(*outputs):
+        assert np.allclose(a, b, atol=1e-12)
