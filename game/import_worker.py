@@ -26,7 +26,7 @@ from multiprocessing.connection import Connection
 
 from game.errors import ModelError
 
-TIME_LIMIT = float(os.environ.get("VIEWER_IMPORT_SECONDS", "30"))
+TIME_LIMIT = float(os.environ.get("VIEWER_IMPORT_SECONDS", "15"))
 MEMORY_LIMIT = int(float(os.environ.get("VIEWER_IMPORT_GIB", "4")) * 2 ** 30)
 START_LIMIT = 120.0          # seconds for a new worker to import its modules
 _ALIGN = 64

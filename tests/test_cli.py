@@ -157,3 +157,9 @@ def test_window_without_a_display_is_one_clear_line():
     assert result.returncode == 1
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "cannot open a window: no display" in lines[0] and "--screenshot" in lines[0]
+
+
+def test_control_bytes_from_a_broken_file_are_escaped():
+    from game.errors import ModelError
+    assert str(ModelError("x.bvh", "unexpected token '\x1e' at\nline 3")) == \
+        "x.bvh: unexpected token '\\x1e' at\\x0aline 3"
