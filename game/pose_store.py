@@ -42,7 +42,11 @@ class CharacterGroup:
     """
 
     _FIELDS = {"clip": ((), np.int64), "seconds": ((), np.float64), "speed": ((), np.float64),
-               "playing": ((), bool), "loop": ((), bool), "placement": ((4, 4), np.float64)}
+               "playing": ((), bool), "loop": ((), bool), "placement": ((4, 4), np.float64),
+               # the animation system's clock (see systems.animation.advance)
+               "origin": ((), np.float64), "ticks": ((), np.int64), "written": ((), np.float64),
+               "anchor_speed": ((), np.float64), "anchor_clip": ((), np.int64),
+               "anchor_loop": ((), bool)}
 
     def __init__(self, model: Model, library: ClipLibrary):
         self.model = model
@@ -78,7 +82,9 @@ class CharacterGroup:
         self._reserve(self.count + 1)
         row = self.count
         values = {"clip": clip, "seconds": seconds, "speed": speed, "playing": playing,
-                  "loop": loop, "placement": np.eye(4) if placement is None else placement}
+                  "loop": loop, "placement": np.eye(4) if placement is None else placement,
+                  "origin": seconds, "ticks": 0, "written": np.nan, "anchor_speed": np.nan,
+                  "anchor_clip": -1, "anchor_loop": loop}
         for name, value in values.items():
             self._buffers[name][row] = value
         for name in ("local_t", "local_q", "local_s", "world"):

@@ -20,14 +20,34 @@ def advance(group: CharacterGroup, dt: float) -> None:
     becomes 0, negative speed wraps from 0 to the end); clamp mode, and any
     paused character, holds [0, duration] (so a paused character can show
     the last frame).  A clip of zero duration (and the rest pose) stays at 0.
+
+    No drift: the time is ``origin + ticks * (dt * speed)`` from the number of
+    steps since an anchor, never a running sum.  A row is re-anchored at its
+    current time when anything but this function changed it since the last
+    step (seconds, speed, clip, loop mode: keys, spawn) or it is paused, and
+    every row when ``dt`` changes.
     """
     duration = group.library.durations[group.clip]
-    seconds = group.seconds + dt * group.speed * group.playing
+    playing = group.playing
+    rebase = ((group.seconds != group.written) | (group.speed != group.anchor_speed)
+              | (group.clip != group.anchor_clip) | (group.loop != group.anchor_loop) | ~playing)
+    if group.__dict__.get("anchor_dt") != dt:
+        group.__dict__["anchor_dt"] = dt
+        rebase[:] = True
+    if rebase.any():
+        group.origin[rebase] = group.seconds[rebase]
+        group.ticks[rebase] = 0
+        group.anchor_speed[rebase] = group.speed[rebase]
+        group.anchor_clip[rebase] = group.clip[rebase]
+        group.anchor_loop[rebase] = group.loop[rebase]
+    group.ticks[:] += playing
+    seconds = group.origin + group.ticks * (dt * group.speed)
     safe = np.where(duration > 0, duration, 1.0)
     wrapped = np.mod(seconds, safe)
     wrapped = np.where(wrapped >= safe, 0.0, wrapped)   # mod of a tiny negative is `safe`
     clamped = np.clip(seconds, 0.0, duration)
-    group.seconds[:] = np.where(group.loop & group.playing & (duration > 0), wrapped, clamped)
+    group.seconds[:] = np.where(group.loop & playing & (duration > 0), wrapped, clamped)
+    group.written[:] = group.seconds
 
 
 def sample(group: CharacterGroup, reference: bool = False, rows: slice = slice(None)) -> None:
