@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from game import vqs
-from game.model import KINDS, Model, TrackSet
+from game.model import KINDS, Model, TrackSet, key_ranges
 
 # A track is "even" when every key is within this fraction of a step of its
 # grid position: then the arithmetic index is off by at most one.
@@ -76,7 +76,7 @@ class AnimatedTracks:
             keys = np.arange(len(self.times))
             key_times = self.times
         else:
-            keys = _ranges(self.start, counts)
+            keys = key_ranges(self.start, counts)
             key_times = self.times[keys]
         grid = (key_times - np.repeat(self.first, counts)) * np.repeat(self.inv_step, counts)
         off = np.abs(grid - (keys - np.repeat(self.start, counts))) > _EVEN_TOLERANCE
@@ -125,16 +125,6 @@ def _slerp_pairs(values: np.ndarray):
     theta = np.append(np.arccos(np.minimum(np.abs(dot), 1.0)), 0.0)
     theta[theta < vqs.NLERP_ANGLE] = 1e-200
     return theta, 1.0 / np.sin(theta), sign
-
-
-def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """Concatenation of ``arange(s, s + c)`` for each pair, vectorised."""
-    total = int(counts.sum())
-    steps = np.ones(total, dtype=np.int64)
-    heads = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    steps[0] = starts[0]
-    steps[heads[1:]] = starts[1:] - (starts[:-1] + counts[:-1] - 1)
-    return np.cumsum(steps)
 
 
 class ClipLibrary:

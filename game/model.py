@@ -102,6 +102,12 @@ class TrackSet:
 KINDS = ("translation", "rotation", "scale")
 
 
+def key_ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(s, s + n)`` for each (start, length) pair, vectorised."""
+    heads = np.cumsum(lengths) - lengths
+    return np.arange(int(np.sum(lengths))) + np.repeat(starts - heads, lengths)
+
+
 @dataclass
 class Clip:
     """One animation.  ``duration`` in seconds; playback time runs over

@@ -95,7 +95,7 @@ import numpy as np
 
 from game import vqs
 from game.errors import ModelError
-from game.model import KINDS, Clip, Model, Skeleton, TrackSet
+from game.model import KINDS, Clip, Model, Skeleton, TrackSet, key_ranges
 
 WIDTHS = {"translation": 3, "rotation": 4, "scale": 1}
 ZERO_QUAT = 1e-8           # quaternion norms below this carry no direction
@@ -433,7 +433,7 @@ def _sanitize_tracks(source: str, label: str, kind: str, clip: Clip, names: _Joi
         if len(unsorted):
             tracks_hit = np.unique(track_of(unsorted, bounds))
             lengths = counts[tracks_hit]
-            keys = _ranges(bounds[tracks_hit], lengths)      # only the unsorted tracks' keys
+            keys = key_ranges(bounds[tracks_hit], lengths)      # only the unsorted tracks' keys
             by_time = np.argsort(times[keys], kind="stable")
             owner = np.repeat(np.arange(len(tracks_hit)), lengths)
             keys_sorted = keys[by_time[np.argsort(owner[by_time], kind="stable")]]
@@ -479,12 +479,6 @@ def _sanitize_tracks(source: str, label: str, kind: str, clip: Clip, names: _Joi
                                  np.concatenate([[0], np.cumsum(counts[live_track])]).astype(np.int64),
                                  times, values))
     return True
-
-
-def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """Concatenation of ``arange(s, s + n)`` for each pair, vectorised."""
-    heads = np.cumsum(lengths) - lengths
-    return np.arange(int(lengths.sum())) + np.repeat(starts - heads, lengths)
 
 
 HUGE = 1e12   # keys beyond this (times in seconds, values in model units) are garbage
