@@ -115,3 +115,14 @@ def test_corpus_sample_survives(models, tmp_path):
     summary = ", ".join(f"{k} {v}" for k, v in counts.items())
     assert not bad, f"{len(bad)} of {len(results)} runs did not survive ({summary}):\n" + "\n".join(lines)
     assert counts[run_corpus.LOADED] + counts[run_corpus.CLEAN] == N_TOTAL
+
+
+def test_the_viewer_survives_dropping_the_sample(models, tmp_path):
+    """The same sample dropped on one offscreen viewer: every file either
+    replaces the model or shows its error while the model keeps playing."""
+    drop_corpus = _load("drop_corpus")
+    entries = corpus_sample(models, str(tmp_path))
+    outcome = drop_corpus.drop_all([e["path"] for e in entries], log=lambda *a: None)
+    assert outcome["broken"] == []
+    assert len(outcome["replaced"]) + len(outcome["error shown"]) == N_TOTAL
+    assert outcome["error shown"] and outcome["replaced"]
