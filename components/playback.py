@@ -5,8 +5,9 @@ from __future__ import annotations
 class Playback:
     """Clip, time in seconds, speed, playing/paused, loop/clamp of one character.
 
-    ``clip`` is an index into the model's clips; ``rest`` (setting it True)
-    shows the rest pose instead.  ``seconds`` runs over [0, duration].
+    ``clip`` is an index into the model's clips, or the library's
+    ``clip_count`` for the rest pose (``rest`` tells which).  ``seconds``
+    runs over [0, duration].
     """
 
     __slots__ = ("slot",)

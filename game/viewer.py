@@ -4,8 +4,8 @@ offscreen screenshot (game/screenshot.py) both drive one of these.
 
 Per frame: ``tick(elapsed)`` runs 0..max_steps fixed steps of
 ``STEP`` seconds (camera control -> overlay and playback control ->
-animation -> hierarchy, as esper processors in that priority order), then
-``draw(width, height)`` renders.  Input is recorded by event handlers into
+animation -> hierarchy, as esper processors in that priority order); then
+the window's RenderSystem draws.  Input is recorded by event handlers into
 ``self.input`` only.
 """
 from __future__ import annotations
@@ -129,7 +129,6 @@ class Viewer:
             self.world.store.groups.clear()
             self.character = None
         self.model, self.library = prepared.model, prepared.library
-        self.world.store.groups[id(prepared.model)] = _group(prepared)
         self.character = self.world.spawn(prepared.model, prepared.clip)
         low, high = prepared.bounds
         camera_math.frame_bounds(self.camera, low, high, self.camera_system.aspect)
@@ -235,7 +234,3 @@ class Viewer:
         self._pool.shutdown(wait=False, cancel_futures=True)
         self.world.close()
 
-
-def _group(prepared: Prepared):
-    from game.pose_store import CharacterGroup
-    return CharacterGroup(prepared.model, prepared.library)
