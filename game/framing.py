@@ -16,9 +16,10 @@ MIN_SIZE = 1e-3
 
 def _mesh_points(model: Model) -> np.ndarray:
     points = []
-    for mesh in model.meshes:
+    for mesh in model.meshes:                  # non-finite vertices are dropped by the caller
         v = mesh.vertices.astype(np.float64)
-        points.append(v @ mesh.node_matrix[:3, :3].T + mesh.node_matrix[:3, 3])
+        with np.errstate(all="ignore"):
+            points.append(v @ mesh.node_matrix[:3, :3].T + mesh.node_matrix[:3, 3])
     return np.concatenate(points) if points else np.zeros((0, 3))
 
 
