@@ -363,8 +363,10 @@ def _sanitize_tracks(source: str, label: str, kind: str, clip: Clip, names: _Joi
 
     # Whole tracks: joint outside the skeleton, or a second track of a joint.
     outside = (joints < 0) | (joints >= len(names))
-    repeated = np.ones(count, bool)
-    repeated[np.unique(joints, return_index=True)[1]] = False
+    # (argsort rather than np.unique: unique imports numpy.ma, ~7 ms on the cold path)
+    order = np.argsort(joints, kind="stable")
+    repeated = np.zeros(count, bool)
+    repeated[order[1:][joints[order][1:] == joints[order][:-1]]] = True
     repeated &= ~outside
     if outside.any():
         shown = ", ".join(f"#{int(j)}" for j in joints[outside][:NAMES_SHOWN])
