@@ -13,6 +13,7 @@ the whole project).
 from __future__ import annotations
 
 import ctypes
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -122,14 +123,20 @@ def matrix4(m) -> np.ndarray:
         .reshape(4, 4).astype(np.float64)
 
 
+@functools.lru_cache(maxsize=None)
+def _key_dtype(stride: int, width: int) -> np.dtype:
+    """A key as numpy sees it: ``double mTime`` then ``width`` floats, ``stride`` bytes."""
+    return np.dtype({"names": ["t", "v"], "formats": ["<f8", ("<f4", (width,))],
+                     "offsets": [0, 8], "itemsize": stride})
+
+
 def copy_keys(pointer, count: int, stride: int, width: int, times: np.ndarray, values: np.ndarray) -> None:
     """Copy ``count`` keys of ``stride`` bytes into ``times (count,)`` and ``values (count, width)``.
 
     A key is ``double mTime`` followed by ``width`` floats (3 for vectors,
     4 for quaternions in w, x, y, z order), padded to ``stride`` bytes.
     """
-    dtype = np.dtype({"names": ["t", "v"], "formats": ["<f8", ("<f4", (width,))],
-                      "offsets": [0, 8], "itemsize": stride})
+    dtype = _key_dtype(stride, width)
     address = ctypes.cast(pointer, ctypes.c_void_p).value
     keys = np.frombuffer((ctypes.c_char * (count * stride)).from_address(address), dtype=dtype)
     times[:] = keys["t"]

@@ -119,12 +119,19 @@ def _slerp_pairs(values: np.ndarray):
     the slerp weights become exactly the lerp weights (1 - u, u): nlerp.
     """
     dot = np.einsum("ki,ki->k", values[:-1], values[1:])
-    sign = np.append(np.where(dot < 0, -1.0, 1.0), 1.0)
+    sign = np.append(np.where(dot < 0, -1, 1).astype(np.int8), np.int8(1))
     # arccos loses digits near 0, but there the slerp weights barely depend
     # on the angle (error ~ angle * its error, below 1e-12).
-    theta = np.append(np.arccos(np.minimum(np.abs(dot), 1.0)), 0.0)
-    theta[theta < vqs.NLERP_ANGLE] = 1e-200
-    return theta, 1.0 / np.sin(theta), sign
+    cos = np.append(np.minimum(np.abs(dot), 1.0), 1.0)
+    theta = np.arccos(cos)
+    tiny = theta < vqs.NLERP_ANGLE
+    theta[tiny] = 1e-200
+    # 1/sin(theta) = 1/sqrt(1 - cos^2); both weights share it, and the result
+    # is normalised, so its rounding cancels
+    with np.errstate(divide="ignore"):
+        inv_sin = 1.0 / np.sqrt(1.0 - cos * cos)
+    inv_sin[tiny] = 1e200
+    return theta, inv_sin, sign
 
 
 class ClipLibrary:

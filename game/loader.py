@@ -293,13 +293,13 @@ def _read_faces(faces_ptr, count: int) -> np.ndarray:
         ctypes.cast(faces_ptr, ctypes.c_void_p).value), dtype=face_dtype)
     pointers = faces["ptr"]
     low, high = int(pointers.min()), int(pointers.max()) + 12
-    if _inside_one_mapping(low, high) and (high - low) < 64 * 12 * count + 4096:
+    if count > 2048 and (high - low) < 64 * 12 * count + 4096 and _inside_one_mapping(low, high):
         blob = np.frombuffer((ctypes.c_char * (high - low)).from_address(low), dtype=np.uint8)
         offsets = (pointers - low).astype(np.int64)[:, None] + np.arange(12, step=4)
         return blob.view(np.uint8)[(offsets[..., None] + np.arange(4)).reshape(-1)] \
             .view(np.uint32).reshape(count, 3).copy()
     out = np.empty((count, 3), np.uint32)
-    for f in range(count):                     # fallback: scattered allocations
+    for f in range(count):                     # few faces, or scattered allocations
         ctypes.memmove(out[f].ctypes.data, int(pointers[f]), 12)
     return out
 

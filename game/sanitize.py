@@ -384,9 +384,13 @@ def _sanitize_tracks(source: str, label: str, kind: str, clip: Clip, names: _Joi
     with np.errstate(all="ignore"):
         if kind == "rotation":
             squares = np.einsum("ki,ki->k", values, values)   # NaN/inf rows are dropped first
-        limit = np.finfo(np.float64).max if kind == "rotation" else HUGE   # rotations get normalised
+        # Rotations get normalised, so only NaN/inf matter: a finite sum of
+        # squares proves every component finite (the common case, one pass).
+        limit = np.finfo(np.float64).max if kind == "rotation" else HUGE
+        bad_values = None if squares is not None and np.isfinite(squares.sum()) \
+            else _nonfinite_rows(values, limit)
         checks = [(_nonfinite_rows(times), f"with a NaN, infinite or huge (> {HUGE:g}) time"),
-                  (_nonfinite_rows(values, limit), "with a NaN or infinite value" if kind == "rotation"
+                  (bad_values, "with a NaN or infinite value" if kind == "rotation"
                    else f"with a NaN, infinite or huge (> {HUGE:g}) value")]
         if squares is not None:
             checks.append((squares < ZERO_QUAT ** 2,
