@@ -130,17 +130,21 @@ def _key_dtype(stride: int, width: int) -> np.dtype:
                      "offsets": [0, 8], "itemsize": stride})
 
 
-def copy_keys(pointer, count: int, stride: int, width: int, times: np.ndarray, values: np.ndarray) -> None:
-    """Copy ``count`` keys of ``stride`` bytes into ``times (count,)`` and ``values (count, width)``.
+def gather_keys(arrays: list[tuple], stride: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Concatenate C key arrays ``[(pointer, count), ...]`` of one kind.
 
-    A key is ``double mTime`` followed by ``width`` floats (3 for vectors,
-    4 for quaternions in w, x, y, z order), padded to ``stride`` bytes.
+    One ``memmove`` per array into a packed buffer, then one conversion:
+    returns times ``(K,)`` float64 (ticks) and values ``(K, width)`` float64.
+    A key is ``double mTime`` followed by ``width`` floats (3 for vectors, 4
+    for quaternions in w, x, y, z order), padded to ``stride`` bytes.
     """
-    dtype = _key_dtype(stride, width)
-    address = ctypes.cast(pointer, ctypes.c_void_p).value
-    keys = np.frombuffer((ctypes.c_char * (count * stride)).from_address(address), dtype=dtype)
-    times[:] = keys["t"]
-    values[:] = keys["v"]
+    total = sum(count for _, count in arrays)
+    keys = np.empty(total, dtype=_key_dtype(stride, width))
+    base, offset = keys.ctypes.data, 0
+    for pointer, count in arrays:
+        ctypes.memmove(base + offset * stride, pointer, count * stride)
+        offset += count
+    return keys["t"].astype(np.float64), keys["v"].astype(np.float64)
 
 
 def float_array(pointer, count: int, width: int, dtype=np.float32) -> np.ndarray:

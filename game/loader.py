@@ -227,11 +227,10 @@ def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float) -> TrackSe
         return TrackSet.empty(1 if kind == 2 else width)
     counts = np.array([keys[1] for _, keys in present], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(counts)])
-    times = np.empty(int(offsets[-1]))
-    values = np.empty((int(offsets[-1]), width))
-    for k, (_, (pointer, count, stride)) in enumerate(present):
-        assimp_abi.copy_keys(pointer, count, stride, width, times[offsets[k]:offsets[k + 1]],
-                             values[offsets[k]:offsets[k + 1]])
+    stride = present[0][1][2]
+    times, values = assimp_abi.gather_keys(
+        [(ctypes.cast(pointer, ctypes.c_void_p).value, count) for _, (pointer, count, _) in present],
+        stride, width)
     times /= tps
     return TrackSet(joints=np.array([j for j, _ in present], dtype=np.int32), offsets=offsets,
                     times=times, values=values)

@@ -100,7 +100,8 @@ from game.model import KINDS, Clip, Model, Skeleton, TrackSet, key_ranges
 WIDTHS = {"translation": 3, "rotation": 4, "scale": 1}
 ZERO_QUAT = 1e-8           # quaternion norms below this carry no direction
 UNIT_WARN = 1e-3           # |norm - 1| above this is reported when normalising
-UNIT_EXACT = 1e-12         # |norm - 1| at or below this is left untouched
+UNIT_EXACT = 1e-6          # |norm - 1| at or below this is left untouched: unit to the
+                           # float32 precision the files store (slerp normalises its result)
 LATE_KEY_TOLERANCE = 1e-4  # seconds (plus 1e-6 relative) a key may lie past the duration unreported
 DEFAULT_TICKS_PER_SECOND = 25.0   # the loader's default for files that say 0
 NAMES_SHOWN = 6            # joints named per warning before "and N more"

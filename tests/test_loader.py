@@ -125,7 +125,7 @@ def test_sign_flips_in_real_mocap_take_the_short_way(models):
     joint = next(iter(flips))
     track = clip.rotation.track(joint)
     k = int(np.flatnonzero(np.einsum("ki,ki->k", track.values[:-1], track.values[1:]) < 0)[0])
-    q0, q1 = track.values[k], track.values[k + 1]
+    q0, q1 = (v / np.linalg.norm(v) for v in track.values[k:k + 2])   # stored unit to float32 precision
     mid_time = (track.times[k] + track.times[k + 1]) / 2
     _, rotations, _ = ClipLibrary(model).sample(0, np.array([mid_time]))
     mid = rotations[0, joint]
