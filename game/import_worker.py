@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from multiprocessing.connection import Connection
 
 from game.errors import ModelError
@@ -30,6 +31,27 @@ TIME_LIMIT = float(os.environ.get("VIEWER_IMPORT_SECONDS", "15"))
 MEMORY_LIMIT = int(float(os.environ.get("VIEWER_IMPORT_GIB", "4")) * 2 ** 30)
 START_LIMIT = 120.0          # seconds for a new worker to import its modules
 _ALIGN = 64
+
+
+_PREFIX = "viewer-import-"
+
+
+def _remove_stale_files() -> None:
+    """Delete hand-over files of workers that died before their reader took
+    them (a viewer killed mid-import): the name carries the writer's pid."""
+    folder = _shared_dir()
+    for name in os.listdir(folder):
+        if not name.startswith(_PREFIX):
+            continue
+        path = os.path.join(folder, name)
+        pid = name[len(_PREFIX):].split("-")[0]
+        try:
+            dead = not os.path.exists(f"/proc/{pid}") if pid.isdigit() \
+                else time.time() - os.path.getmtime(path) > 600
+            if dead:
+                os.unlink(path)
+        except OSError:
+            pass
 
 
 def _shared_dir() -> str:
@@ -47,6 +69,7 @@ def _serve(conn, memory_limit: int) -> None:
     except (ValueError, OSError):
         pass
     from game.loader import load_model_in_process
+    _remove_stale_files()
     _warm_up(lambda name: _ready_model(load_model_in_process(name)))
     conn.send(("ready", os.getpid()))
     while True:
@@ -111,7 +134,7 @@ def _export(model) -> tuple:
     buffers: list[pickle.PickleBuffer] = []
     data = pickle.dumps(model, protocol=5, buffer_callback=buffers.append)
     layout, offset = [], 0
-    fd, name = tempfile.mkstemp(prefix="viewer-import-", dir=_shared_dir())
+    fd, name = tempfile.mkstemp(prefix=f"{_PREFIX}{os.getpid()}-", dir=_shared_dir())
     with os.fdopen(fd, "wb") as handle:
         for buffer in buffers:
             raw = buffer.raw()

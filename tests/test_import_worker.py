@@ -84,3 +84,19 @@ def test_file_errors_pass_through(worker, tmp_path):
     with pytest.raises(ModelError, match="not a model assimp can read") as info:
         worker.load(str(bad))
     assert str(bad) in str(info.value)
+
+
+def test_hand_over_files_of_dead_workers_are_removed(tmp_path):
+    """A viewer killed between the worker's reply and reading it leaves a
+    file in /dev/shm; the next worker removes those of dead writers."""
+    from game import import_worker
+    folder = import_worker._shared_dir()
+    stale = os.path.join(folder, f"{import_worker._PREFIX}999999999-test")
+    with open(stale, "wb") as handle:
+        handle.write(b"x" * 100)
+    w = ImportWorker()
+    try:
+        w.wait_ready()
+        assert not os.path.exists(stale)
+    finally:
+        w.stop()
