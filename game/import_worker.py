@@ -133,17 +133,26 @@ def _export(model) -> tuple:
     """Pickle ``model`` with its array buffers written to a shared file."""
     buffers: list[pickle.PickleBuffer] = []
     data = pickle.dumps(model, protocol=5, buffer_callback=buffers.append)
-    layout, offset = [], 0
+    layout, pieces, offset = [], [], 0
+    for buffer in buffers:
+        raw = buffer.raw()
+        pad = (-offset) % _ALIGN
+        if pad:
+            pieces.append(bytes(pad))
+        offset += pad
+        pieces.append(raw)
+        layout.append((offset, raw.nbytes))
+        offset += raw.nbytes
     fd, name = tempfile.mkstemp(prefix=f"{_PREFIX}{os.getpid()}-", dir=_shared_dir())
-    with os.fdopen(fd, "wb") as handle:
-        for buffer in buffers:
-            raw = buffer.raw()
-            pad = (-offset) % _ALIGN
-            handle.write(b"\0" * pad)
-            offset += pad
-            handle.write(raw)
-            layout.append((offset, raw.nbytes))
-            offset += raw.nbytes
+    try:
+        written = 0
+        while pieces:                      # few system calls: writev of many pieces
+            batch, pieces = pieces[:512], pieces[512:]
+            written += os.writev(fd, batch)
+        if written != offset:
+            raise OSError("short write to the shared hand-over file")
+    finally:
+        os.close(fd)
     return data, layout, name
 
 
