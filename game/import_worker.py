@@ -14,6 +14,7 @@ into a file in /dev/shm, the parent maps it and unpickles views onto it.
 from __future__ import annotations
 
 import atexit
+import ctypes
 import mmap
 import os
 import pickle
@@ -70,6 +71,7 @@ def _serve(conn, memory_limit: int) -> None:
         pass
     from game.loader import load_model_in_process
     _remove_stale_files()
+    _keep_heap_warm()
     _warm_up(lambda name: _ready_model(load_model_in_process(name)))
     conn.send(("ready", os.getpid()))
     while True:
@@ -106,6 +108,21 @@ Frame Time: 0.5
 0 0 0 0 0 0
 1 0 0 0 90 0
 """
+
+
+def _keep_heap_warm(megabytes: int = 48) -> None:
+    """Fault in heap pages once and keep them: glibc's malloc then serves the
+    imports' allocations (assimp's and numpy's) from memory already mapped,
+    instead of new pages from the kernel on every file."""
+    try:
+        libc = ctypes.CDLL(None)
+        libc.mallopt(-1, 1 << 30)          # M_TRIM_THRESHOLD: never give the heap back
+        libc.mallopt(-3, 32 << 20)         # M_MMAP_THRESHOLD: allocations < 32 MB from the heap
+        import numpy as np
+        blocks = [np.ones(4 << 20, dtype=np.uint8) for _ in range(megabytes // 4)]
+        del blocks
+    except (OSError, AttributeError):
+        pass
 
 
 def _warm_up(load) -> None:
