@@ -49,13 +49,6 @@ class Skeleton:
             parent = int(self.parents[parent])
         return parent
 
-    def depth(self) -> np.ndarray:
-        depth = np.zeros(self.count, dtype=np.int32)
-        for i, p in enumerate(self.parents):   # load-time only
-            if p >= 0:
-                depth[i] = depth[p] + 1
-        return depth
-
 
 @dataclass
 class Track:

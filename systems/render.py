@@ -260,11 +260,3 @@ class RenderSystem:
             self.help_box.draw()
             self.help.x, self.help.y = width // 2, height // 2
             self.help.draw()
-
-    def forget(self) -> None:
-        """Drop per-model drawing data (a new model was loaded)."""
-        self.looks.clear()
-        self._grid_for = None
-        for label in self.labels:
-            label.delete()
-        self.labels.clear()
