@@ -9,6 +9,7 @@ from dataclasses import dataclass
 class Overlays:
     """Overlay switches.  Joints, bones, grid and HUD are on by default."""
 
+    mesh: bool = True       # the model's meshes, skinned by the skeleton
     joints: bool = True     # a cube at every joint
     bones: bool = True      # a line from each joint to its parent
     names: bool = False     # joint names as labels at the joints
@@ -19,7 +20,7 @@ class Overlays:
 
 
 # key -> overlay field it toggles
-TOGGLES = {"J": "joints", "B": "bones", "N": "names", "X": "axes", "G": "grid", "U": "hud",
+TOGGLES = {"M": "mesh", "J": "joints", "B": "bones", "N": "names", "X": "axes", "G": "grid", "U": "hud",
            "H": "help", "F1": "help"}
 
 # Every key, for the help overlay: (keys, what they do)
@@ -37,6 +38,7 @@ HELP = [
     ("[ / ]", "previous / next clip"),
     ("L", "loop / clamp at the ends"),
     ("P", "bind (rest) pose instead of the animation"),
+    ("M", "mesh (skinned on the GPU)"),
     ("J", "joints"),
     ("B", "bones"),
     ("N", "joint names"),

@@ -183,3 +183,73 @@ class CubeInstances:
         self.mesh.delete()
         self.instances.delete()
         self.vao.delete()
+
+
+class MeshBuffer:
+    """One triangle mesh: positions, normals, 4 joint indices and 4 weights
+    per vertex (static), and its index buffer; drawn with glDrawElements."""
+
+    def __init__(self, program: ShaderProgram, vertices, normals, joints, weights, faces):
+        self.program = program
+        self.vao = _VertexArray()
+        self.data = _Buffer()
+        self.vao.bind()
+        rows = np.hstack([np.asarray(vertices, np.float32), np.asarray(normals, np.float32),
+                          np.asarray(joints, np.float32), np.asarray(weights, np.float32)])
+        self.data.upload(rows)
+        for name, size, offset in (("position", 3, 0), ("normal", 3, 12), ("joints", 4, 24),
+                                   ("weights", 4, 40)):
+            _attribute(program, name, size, 56, offset)
+        self.indices = gl.GLuint()
+        gl.glGenBuffers(1, ctypes.byref(self.indices))
+        gl.glBindBuffer(gl.GL_ELEMENT_ARRAY_BUFFER, self.indices)
+        index = np.ascontiguousarray(faces, dtype=np.uint32)
+        gl.glBufferData(gl.GL_ELEMENT_ARRAY_BUFFER, index.nbytes, index.ctypes.data, gl.GL_STATIC_DRAW)
+        self.count = index.size
+        gl.glBindVertexArray(0)
+
+    def draw(self) -> None:
+        self.vao.bind()
+        gl.glDrawElements(gl.GL_TRIANGLES, self.count, gl.GL_UNSIGNED_INT, None)
+        gl.glBindVertexArray(0)
+
+    def delete(self) -> None:
+        self.data.delete()
+        if self.indices.value:
+            gl.glDeleteBuffers(1, ctypes.byref(self.indices))
+            self.indices = gl.GLuint()
+        self.vao.delete()
+
+
+class PaletteTexture:
+    """Joint matrices for the skinning shader: a one-row RGBA32F texture,
+    one column of a (column-major) 4x4 per texel, read with texelFetch."""
+
+    def __init__(self):
+        self.texture = gl.GLuint()
+        gl.glGenTextures(1, ctypes.byref(self.texture))
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+        for parameter in (gl.GL_TEXTURE_MIN_FILTER, gl.GL_TEXTURE_MAG_FILTER):
+            gl.glTexParameteri(gl.GL_TEXTURE_2D, parameter, gl.GL_NEAREST)
+        self.width = 0
+
+    def upload(self, matrices: np.ndarray) -> None:
+        """``matrices`` (B, 4, 4), column vectors."""
+        columns = np.ascontiguousarray(np.swapaxes(np.asarray(matrices, np.float32), -1, -2)).reshape(-1, 4)
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+        if len(columns) != self.width:
+            self.width = len(columns)
+            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGBA32F, self.width, 1, 0, gl.GL_RGBA,
+                            gl.GL_FLOAT, columns.ctypes.data)
+        else:
+            gl.glTexSubImage2D(gl.GL_TEXTURE_2D, 0, 0, 0, self.width, 1, gl.GL_RGBA, gl.GL_FLOAT,
+                               columns.ctypes.data)
+
+    def bind(self, unit: int = 0) -> None:
+        gl.glActiveTexture(gl.GL_TEXTURE0 + unit)
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+
+    def delete(self) -> None:
+        if self.texture.value:
+            gl.glDeleteTextures(1, ctypes.byref(self.texture))
+            self.texture = gl.GLuint()

@@ -16,7 +16,7 @@ from pyglet import gl
 
 from components.camera import Camera
 from components.overlays import HELP, Overlays
-from game import camera_math, gl_draw
+from game import camera_math, gl_draw, skinning
 from game.pose_store import CharacterGroup, PoseStore
 
 BACKGROUND = (0.12, 0.13, 0.16, 1.0)
@@ -29,6 +29,26 @@ ROOT_COLOR = (1.0, 0.45, 0.15)
 END_COLOR = (0.35, 0.90, 0.45)
 LIGHT = np.array([0.4, 0.8, 0.45]) / np.linalg.norm([0.4, 0.8, 0.45])
 MAX_LABELS = 300
+MESH_COLOR = (0.72, 0.70, 0.66)
+
+
+class _MeshLook:
+    """GPU buffers of one model's triangle meshes (static), drawn per character."""
+
+    def __init__(self, program, model):
+        self.meshes = []
+        for mesh in model.meshes:
+            if len(mesh.faces) == 0 or not np.all(np.isfinite(mesh.vertices)):
+                continue
+            joints, weights, _ = skinning.pack_weights(mesh)
+            normals = mesh.normals if np.all(np.isfinite(mesh.normals)) else np.zeros_like(mesh.vertices)
+            self.meshes.append((mesh, gl_draw.MeshBuffer(program, mesh.vertices, normals,
+                                                         joints, weights, mesh.faces)))
+
+    def delete(self) -> None:
+        for _, buffer in self.meshes:
+            buffer.delete()
+        self.meshes = []
 
 
 class _SkeletonLook:
@@ -110,6 +130,9 @@ class RenderSystem:
         self.bones = gl_draw.LineBuffer(self.lines_program)
         self.axes = gl_draw.LineBuffer(self.lines_program)
         self.cubes = gl_draw.CubeInstances(self.cubes_program)
+        self.skinned_program = gl_draw.load_program("skinned")
+        self.palette = gl_draw.PaletteTexture()
+        self.mesh_looks: dict[int, _MeshLook] = {}
         self.looks: dict[int, _SkeletonLook] = {}
         self._grid_for = None
         self.grid_step = 1.0
@@ -149,6 +172,8 @@ class RenderSystem:
         gl.glEnable(gl.GL_DEPTH_TEST)
         gl.glDepthFunc(gl.GL_LEQUAL)
         self._update_grid(camera)
+        if overlays.mesh:
+            self._draw_meshes(view_proj)
         centers, sizes, colors, bone_points, axis_points = self._skeleton_geometry(camera, overlays)
         self.lines_program.use()
         gl_draw.set_matrix(self.lines_program, "view_proj", view_proj)
@@ -169,6 +194,36 @@ class RenderSystem:
             self.cubes.draw()
             self.cubes_program.stop()
         gl.glDisable(gl.GL_DEPTH_TEST)
+
+    def _draw_meshes(self, view_proj: np.ndarray) -> None:
+        """Every character's meshes: skinned by its joint palette, or rigid
+        with its node's transform (animated when the node is a joint)."""
+        program = self.skinned_program
+        program.use()
+        gl_draw.set_matrix(program, "view_proj", view_proj)
+        program["light_dir"] = tuple(LIGHT)
+        program["color"] = MESH_COLOR
+        program["palette"] = 0
+        for group in self.store:
+            if group.count == 0:
+                continue
+            key = id(group)
+            look = self.mesh_looks.get(key)
+            if look is None:
+                look = self.mesh_looks[key] = _MeshLook(program, group.model)
+            for mesh, buffer in look.meshes:
+                skinned = len(mesh.bone_joints) > 0
+                palettes = skinning.joint_palette(group.world, mesh) if skinned else None
+                for c in range(group.count):        # one draw per character and mesh
+                    rigid = group.world[c, mesh.node_joint] if mesh.node_joint >= 0 \
+                        else group.placement[c] @ mesh.node_matrix
+                    gl_draw.set_matrix(program, "rigid", rigid)
+                    program["skinned"] = int(skinned)
+                    if skinned:
+                        self.palette.upload(palettes[c])
+                    self.palette.bind(0)
+                    buffer.draw()
+        program.stop()
 
     def _update_grid(self, camera: Camera) -> None:
         if camera.bounds_low is None:
@@ -191,6 +246,8 @@ class RenderSystem:
         alive = {id(group) for group in self.store}
         for key in [k for k in self.looks if k not in alive]:
             del self.looks[key]
+        for key in [k for k in self.mesh_looks if k not in alive]:
+            self.mesh_looks.pop(key).delete()          # free the model's GL buffers
 
     def _skeleton_geometry(self, camera: Camera, overlays: Overlays):
         """Joint centres/sizes/colours, bone segments and axis segments of every character."""

@@ -64,7 +64,7 @@ def test_context_is_real_opengl(window):
 def test_joints_appear_where_the_camera_projects_them(window, scene):
     from game import camera_math
     viewer, renderer = scene
-    viewer.overlays.bones = viewer.overlays.grid = False
+    viewer.overlays.bones = viewer.overlays.grid = viewer.overlays.mesh = False
     image = render(window, viewer, renderer, 5.0, hud=False)
     group = next(iter(viewer.world.store))
     joints = group.model.skeleton.visible_indices()
@@ -86,7 +86,7 @@ def test_joints_appear_where_the_camera_projects_them(window, scene):
 def test_root_is_orange_and_joints_blue(window, scene):
     from game import camera_math
     viewer, renderer = scene
-    viewer.overlays.bones = viewer.overlays.grid = False
+    viewer.overlays.bones = viewer.overlays.grid = viewer.overlays.mesh = False
     image = render(window, viewer, renderer, 2.0, hud=False)
     group = next(iter(viewer.world.store))
     x, y, _ = camera_math.project(view_proj(viewer), group.world[0, 0, :3, 3], *SIZE)
@@ -96,7 +96,7 @@ def test_root_is_orange_and_joints_blue(window, scene):
 
 def test_grid_is_there_and_toggles(window, scene):
     viewer, renderer = scene
-    viewer.overlays.joints = viewer.overlays.bones = False
+    viewer.overlays.joints = viewer.overlays.bones = viewer.overlays.mesh = False
     with_grid = render(window, viewer, renderer, 1.0, hud=False)
     viewer.overlays.grid = False
     without = render(window, viewer, renderer, 1.0, hud=False)
@@ -107,7 +107,7 @@ def test_grid_is_there_and_toggles(window, scene):
 def test_overlay_toggles_change_the_picture(window, scene):
     viewer, renderer = scene
     base = render(window, viewer, renderer, 1.0)
-    for name in ("bones", "joints", "hud", "names", "axes", "help"):
+    for name in ("mesh", "bones", "joints", "hud", "names", "axes", "help"):
         before = getattr(viewer.overlays, name)
         setattr(viewer.overlays, name, not before)
         changed = render(window, viewer, renderer, 1.0)
@@ -149,3 +149,43 @@ def test_screenshot_errors_are_one_line(tmp_path):
     result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), BOXING, "--screenshot",
                              str(tmp_path / "x.png"), "--size", "big"], capture_output=True, text=True)
     assert result.returncode == 2 and "--size: 'big' is not WIDTHxHEIGHT" in result.stderr
+
+
+@pytest.mark.parametrize("name, seconds", [("X/BCN_Epileptic.X", 1.3), ("FBX/animation_with_skeleton.fbx", 0.5)])
+def test_gpu_skinning_covers_the_cpu_reference(window, models, name, seconds):
+    """The mesh skinned on the GPU is drawn where the CPU reference puts it:
+    every CPU-skinned vertex projects onto a drawn pixel, and every drawn
+    pixel lies inside the box of the projected CPU vertices."""
+    from game import camera_math, skinning
+    from game.viewer import Viewer
+    from systems.render import RenderSystem
+    viewer = Viewer(os.path.join(models, name), synchronous=True)
+    try:
+        renderer = RenderSystem(viewer.world.store)
+        viewer.playback().playing = False
+        overlays = viewer.overlays
+        overlays.joints = overlays.bones = overlays.grid = False
+        image = render(window, viewer, renderer, seconds, hud=False)
+        drawn = ~background_mask(image)
+        group = next(iter(viewer.world.store))
+        vp = view_proj(viewer)
+        projected = []
+        for mesh in group.model.meshes:
+            joints, weights, _ = skinning.pack_weights(mesh)
+            positions, _ = skinning.skin_cpu(mesh, skinning.joint_palette(group.world[0], mesh), joints, weights)
+            projected.append(camera_math.project(vp, positions.astype(np.float64), *SIZE))
+        pixels = np.concatenate(projected)
+        inside = (pixels[:, 0] >= 1) & (pixels[:, 0] < SIZE[0] - 1) & (pixels[:, 1] >= 1) & (pixels[:, 1] < SIZE[1] - 1)
+        cols, rows = np.round(pixels[inside, 0]).astype(int), np.round(pixels[inside, 1]).astype(int)
+        near = np.zeros(len(cols), bool)
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                near |= drawn[rows + dr, cols + dc]
+        assert near.mean() > 0.99, near.mean()
+        ys, xs = np.nonzero(drawn)
+        assert xs.min() >= pixels[:, 0].min() - 2 and xs.max() <= pixels[:, 0].max() + 2
+        assert ys.min() >= pixels[:, 1].min() - 2 and ys.max() <= pixels[:, 1].max() + 2
+        overlays.mesh = False
+        assert (~background_mask(render(window, viewer, renderer, seconds, hud=False))).sum() == 0
+    finally:
+        viewer.close()
