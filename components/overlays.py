@@ -17,10 +17,14 @@ class Overlays:
     grid: bool = True       # floor grid and world axes
     hud: bool = True        # FPS, ms per system, clip, time, frame, speed
     help: bool = False      # this key list
+    wireframe: bool = False  # meshes as wireframe
+    xray: bool = False      # skeleton drawn through the mesh
+    weights: bool = False   # colour meshes by the selected joint's skin weights
+    selected: int = 0       # selected joint (index among the visible joints)
 
 
 # key -> overlay field it toggles
-TOGGLES = {"M": "mesh", "J": "joints", "B": "bones", "N": "names", "X": "axes", "G": "grid", "U": "hud",
+TOGGLES = {"Z": "wireframe", "V": "xray", "K": "weights", "M": "mesh", "J": "joints", "B": "bones", "N": "names", "X": "axes", "G": "grid", "U": "hud",
            "H": "help", "F1": "help"}
 
 # Every key, for the help overlay: (keys, what they do)
@@ -39,6 +43,9 @@ HELP = [
     ("L", "loop / clamp at the ends"),
     ("P", "bind (rest) pose instead of the animation"),
     ("M", "mesh (skinned on the GPU)"),
+    ("Z / V", "mesh wireframe / skeleton through the mesh (x-ray)"),
+    ("K", "colour the mesh by the selected joint's skin weights"),
+    ("PageUp / PageDown", "select the previous / next joint"),
     ("J", "joints"),
     ("B", "bones"),
     ("N", "joint names"),
@@ -53,7 +60,11 @@ HELP = [
 
 
 def toggle(overlays: Overlays, key: str) -> bool:
-    """Flip the overlay bound to ``key``; False if the key toggles nothing."""
+    """Flip the overlay bound to ``key`` (PageUp/PageDown move the selected
+    joint; the renderer wraps it); False if the key does nothing here."""
+    if key in ("PAGEUP", "PAGEDOWN"):
+        overlays.selected += 1 if key == "PAGEDOWN" else -1
+        return True
     name = TOGGLES.get(key)
     if name is None:
         return False

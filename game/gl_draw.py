@@ -200,6 +200,9 @@ class MeshBuffer:
         for name, size, offset in (("position", 3, 0), ("normal", 3, 12), ("joints", 4, 24),
                                    ("weights", 4, 40)):
             _attribute(program, name, size, 56, offset)
+        self.heat = _Buffer()
+        self.heat.upload(np.zeros(len(rows), np.float32))
+        _attribute(program, "heat", 1, 4, 0)
         self.indices = gl.GLuint()
         gl.glGenBuffers(1, ctypes.byref(self.indices))
         gl.glBindBuffer(gl.GL_ELEMENT_ARRAY_BUFFER, self.indices)
@@ -208,6 +211,10 @@ class MeshBuffer:
         self.count = index.size
         gl.glBindVertexArray(0)
 
+    def set_heat(self, values: np.ndarray) -> None:
+        """Per-vertex values in [0, 1] for the weights view."""
+        self.heat.upload(np.asarray(values, np.float32))
+
     def draw(self) -> None:
         self.vao.bind()
         gl.glDrawElements(gl.GL_TRIANGLES, self.count, gl.GL_UNSIGNED_INT, None)
@@ -215,6 +222,7 @@ class MeshBuffer:
 
     def delete(self) -> None:
         self.data.delete()
+        self.heat.delete()
         if self.indices.value:
             gl.glDeleteBuffers(1, ctypes.byref(self.indices))
             self.indices = gl.GLuint()

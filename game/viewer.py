@@ -212,6 +212,10 @@ class Viewer:
         playback = self.playback()
         if playback is not None:
             lines.append(self._playback_line(playback))
+            visible = self.model.skeleton.visible_indices()
+            if len(visible) and self.overlays.weights:
+                joint = int(visible[self.overlays.selected % len(visible)])
+                lines.append(f"selected joint: {self.model.skeleton.names[joint]}")
         lines.append("H: help")
         return "\n".join(lines)
 

@@ -30,6 +30,7 @@ END_COLOR = (0.35, 0.90, 0.45)
 LIGHT = np.array([0.4, 0.8, 0.45]) / np.linalg.norm([0.4, 0.8, 0.45])
 MAX_LABELS = 300
 MESH_COLOR = (0.72, 0.70, 0.66)
+SELECTED_COLOR = (1.0, 0.25, 0.9)
 
 
 class _MeshLook:
@@ -44,6 +45,19 @@ class _MeshLook:
             normals = mesh.normals if np.all(np.isfinite(mesh.normals)) else np.zeros_like(mesh.vertices)
             self.meshes.append((mesh, gl_draw.MeshBuffer(program, mesh.vertices, normals,
                                                          joints, weights, mesh.faces)))
+        self.heat_joint = None
+
+    def show_weights_of(self, joint: int) -> None:
+        """Upload each vertex's skin weight of skeleton joint ``joint``."""
+        if joint == self.heat_joint:
+            return
+        for mesh, buffer in self.meshes:
+            heat = np.zeros(len(mesh.vertices), np.float32)
+            bones = np.flatnonzero(mesh.bone_joints == joint)
+            picked = np.isin(mesh.weight_bone, bones)
+            np.add.at(heat, mesh.weight_vertex[picked], mesh.weight_value[picked])
+            buffer.set_heat(np.clip(heat, 0.0, 1.0))
+        self.heat_joint = joint
 
     def delete(self) -> None:
         for _, buffer in self.meshes:
@@ -70,6 +84,10 @@ class _SkeletonLook:
         self.colors = colors
         self.names = [skeleton.names[j] for j in self.visible]
         self.cube_size = None
+
+    def selected_joint(self, overlays: Overlays) -> int:
+        """Skeleton index of the selected joint (the selection wraps)."""
+        return int(self.visible[overlays.selected % len(self.visible)]) if len(self.visible) else -1
 
     def size_from(self, centers: np.ndarray, extent: float) -> float:
         """Cube edge from the skeleton's own size (so centimetre and metre
@@ -172,13 +190,18 @@ class RenderSystem:
         gl.glEnable(gl.GL_DEPTH_TEST)
         gl.glDepthFunc(gl.GL_LEQUAL)
         self._update_grid(camera)
+        if overlays.grid:
+            self.lines_program.use()
+            gl_draw.set_matrix(self.lines_program, "view_proj", view_proj)
+            self.grid.draw()
+            self.lines_program.stop()
         if overlays.mesh:
-            self._draw_meshes(view_proj)
+            self._draw_meshes(view_proj, overlays)
+            if overlays.xray:
+                gl.glClear(gl.GL_DEPTH_BUFFER_BIT)          # the skeleton shows through
         centers, sizes, colors, bone_points, axis_points = self._skeleton_geometry(camera, overlays)
         self.lines_program.use()
         gl_draw.set_matrix(self.lines_program, "view_proj", view_proj)
-        if overlays.grid:
-            self.grid.draw()
         if overlays.bones:
             self.bones.set(bone_points, BONE_COLOR)
             self.bones.draw(2.0)
@@ -195,7 +218,7 @@ class RenderSystem:
             self.cubes_program.stop()
         gl.glDisable(gl.GL_DEPTH_TEST)
 
-    def _draw_meshes(self, view_proj: np.ndarray) -> None:
+    def _draw_meshes(self, view_proj: np.ndarray, overlays: Overlays) -> None:
         """Every character's meshes: skinned by its joint palette, or rigid
         with its node's transform (animated when the node is a joint)."""
         program = self.skinned_program
@@ -204,6 +227,9 @@ class RenderSystem:
         program["light_dir"] = tuple(LIGHT)
         program["color"] = MESH_COLOR
         program["palette"] = 0
+        program["show_weights"] = int(overlays.weights)
+        if overlays.wireframe:
+            gl.glPolygonMode(gl.GL_FRONT_AND_BACK, gl.GL_LINE)
         for group in self.store:
             if group.count == 0:
                 continue
@@ -211,6 +237,8 @@ class RenderSystem:
             look = self.mesh_looks.get(key)
             if look is None:
                 look = self.mesh_looks[key] = _MeshLook(program, group.model)
+            if overlays.weights:
+                look.show_weights_of(self._look(group).selected_joint(overlays))
             for mesh, buffer in look.meshes:
                 skinned = len(mesh.bone_joints) > 0
                 palettes = skinning.joint_palette(group.world, mesh) if skinned else None
@@ -223,6 +251,7 @@ class RenderSystem:
                         self.palette.upload(palettes[c])
                     self.palette.bind(0)
                     buffer.draw()
+        gl.glPolygonMode(gl.GL_FRONT_AND_BACK, gl.GL_FILL)
         program.stop()
 
     def _update_grid(self, camera: Camera) -> None:
@@ -264,7 +293,10 @@ class RenderSystem:
             size = look.size_from(c[0], extent)
             centers.append(c.reshape(-1, 3))
             sizes.append(np.full(c.shape[0] * c.shape[1], size))
-            colors.append(np.tile(look.colors, (group.count, 1)))
+            tinted = look.colors.copy()
+            if overlays.weights and len(look.visible):    # the joint whose weights are shown
+                tinted[overlays.selected % len(look.visible)] = SELECTED_COLOR
+            colors.append(np.tile(tinted, (group.count, 1)))
             if overlays.bones and len(look.child):
                 bones.append(np.stack([c[:, look.child], c[:, look.parent]], axis=2).reshape(-1, 3))
             if overlays.axes:

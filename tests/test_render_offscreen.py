@@ -107,7 +107,8 @@ def test_grid_is_there_and_toggles(window, scene):
 def test_overlay_toggles_change_the_picture(window, scene):
     viewer, renderer = scene
     base = render(window, viewer, renderer, 1.0)
-    for name in ("mesh", "bones", "joints", "hud", "names", "axes", "help"):
+    viewer.overlays.selected = 5
+    for name in ("mesh", "wireframe", "xray", "weights", "bones", "joints", "hud", "names", "axes", "help"):
         before = getattr(viewer.overlays, name)
         setattr(viewer.overlays, name, not before)
         changed = render(window, viewer, renderer, 1.0)

@@ -1,9 +1,16 @@
 #version 330 core
 in vec3 v_normal;
+in float v_heat;
 uniform vec3 light_dir;
 uniform vec3 color;
+uniform int show_weights;
 out vec4 frag_color;
 void main() {
     float diffuse = abs(dot(normalize(v_normal), light_dir));   // two-sided
-    frag_color = vec4(color * (0.35 + 0.65 * diffuse), 1.0);
+    vec3 base = color;
+    if (show_weights == 1) {   // blue (0) -> green -> red (1)
+        base = v_heat < 0.5 ? mix(vec3(0.1, 0.2, 0.9), vec3(0.1, 0.9, 0.2), v_heat * 2.0)
+                            : mix(vec3(0.1, 0.9, 0.2), vec3(0.95, 0.15, 0.1), v_heat * 2.0 - 1.0);
+    }
+    frag_color = vec4(base * (0.35 + 0.65 * diffuse), 1.0);
 }
