@@ -62,8 +62,14 @@ def _mesh_lines(model: Model) -> list[str]:
     vertices = sum(len(m.vertices) for m in meshes)
     triangles = sum(len(m.faces) for m in meshes)
     lines = [f"meshes: {len(meshes)} ({vertices} vertices, {triangles} triangles)"]
+    from game.skinning import pack_weights
     for m in meshes:
         skin = f", skinned by {len(m.bone_joints)} bones" if len(m.bone_joints) else ", rigid"
+        if len(m.bone_joints):
+            clipped = pack_weights(m)[2]
+            if clipped:
+                skin += (f" ({clipped} vertices have more than 4 weights: the 4 largest are "
+                         "kept and renormalised)")
         lines.append(f"  {m.name or '(unnamed)'}: {len(m.vertices)} vertices, "
                      f"{len(m.faces)} triangles{skin}, node '{m.node_name}'")
     return lines

@@ -20,7 +20,7 @@ import numpy as np
 from game import assimp_abi, vqs
 from game.errors import ModelError
 from game.sanitize import sanitize_model
-from game.model import FBX_HELPER_MARK, Clip, Mesh, Model, Skeleton, TrackSet
+from game.model import FBX_HELPER_MARK, Clip, Material, Mesh, Model, Skeleton, TrackSet
 
 DEFAULT_TICKS_PER_SECOND = 25.0
 IMPORT_FLAGS = 0x8 | 0x8000 | 0x40   # Triangulate | SortByPType | GenSmoothNormals (if absent)
@@ -104,7 +104,53 @@ def _read_scene(scene, lib, source: str, path: str) -> Model:
     skeleton, node_to_joint = _build_skeleton(nodes, joint_nodes, warnings)
     clips = [_build_clip(c, node_to_joint, warnings) for c in raw_clips]
     meshes = _build_meshes(raw_meshes, nodes, node_index, node_to_joint)
-    return Model(source=source, skeleton=skeleton, clips=clips, meshes=meshes, warnings=warnings)
+    materials = [_read_material(scene.mMaterials[k].contents, path) for k in range(scene.mNumMaterials)]
+    return Model(source=source, skeleton=skeleton, clips=clips, meshes=meshes, warnings=warnings,
+                 materials=materials)
+
+
+_FLOAT, _STRING = 1, 3            # aiPropertyTypeInfo
+_DIFFUSE_TEXTURE = 1              # aiTextureType_DIFFUSE
+
+
+def _read_material(material, path: str) -> Material:
+    """Name, diffuse colour and diffuse texture file of an aiMaterial."""
+    out = Material()
+    for k in range(material.mNumProperties):
+        prop = material.mProperties[k].contents
+        key = assimp_abi.ai_string(prop.mKey)
+        if not prop.mData or prop.mDataLength == 0:
+            continue
+        data = ctypes.string_at(prop.mData, prop.mDataLength)
+        if key == "?mat.name" and prop.mType == _STRING:
+            out.name = _property_string(data)
+        elif key == "$clr.diffuse" and prop.mType == _FLOAT and prop.mDataLength >= 12:
+            rgb = np.frombuffer(data[:12], dtype=np.float32)
+            if np.all(np.isfinite(rgb)):
+                out.diffuse = tuple(float(x) for x in np.clip(rgb, 0.0, 1.0))
+        elif key == "$tex.file" and prop.mSemantic == _DIFFUSE_TEXTURE and prop.mIndex == 0 \
+                and prop.mType == _STRING:
+            out.texture = _texture_path(_property_string(data), path)
+    return out
+
+
+def _property_string(data: bytes) -> str:
+    """An aiString stored in a material property (uint32 length, then bytes)."""
+    length = int.from_bytes(data[:4], "little")
+    return data[4:4 + length].decode("utf-8", "replace")
+
+
+def _texture_path(name: str, model_path: str) -> str | None:
+    """The texture file on disk: as given, next to the model, or by file name
+    next to the model; None for embedded textures ('*0') or missing files."""
+    if not name or name.startswith("*"):
+        return None
+    folder = os.path.dirname(os.path.abspath(model_path))
+    name = name.replace("\\", "/")
+    for candidate in (name, os.path.join(folder, name), os.path.join(folder, os.path.basename(name))):
+        if os.path.isfile(candidate):
+            return os.path.abspath(candidate)
+    return None
 
 
 def _read_nodes(root_ptr) -> _Nodes:

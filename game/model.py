@@ -151,12 +151,23 @@ class Mesh:
 
 
 @dataclass
+class Material:
+    """What the viewer draws a mesh with: diffuse colour (linear RGB, 0..1)
+    and the diffuse texture's path (resolved next to the model file), if any."""
+
+    name: str = ""
+    diffuse: tuple = (0.72, 0.70, 0.66)
+    texture: str | None = None
+
+
+@dataclass
 class Model:
     source: str                      # file name as given
     skeleton: Skeleton
     clips: list[Clip]
     meshes: list[Mesh]
     warnings: list[str] = field(default_factory=list)
+    materials: list[Material] = field(default_factory=list)
     # Derived, not file data: the clips packed for sampling (a ClipLibrary),
     # built once by the import worker or ClipLibrary.for_model.
     library: object = None

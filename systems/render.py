@@ -239,8 +239,11 @@ class RenderSystem:
                 look = self.mesh_looks[key] = _MeshLook(program, group.model)
             if overlays.weights:
                 look.show_weights_of(self._look(group).selected_joint(overlays))
+            materials = group.model.materials
             for mesh, buffer in look.meshes:
                 skinned = len(mesh.bone_joints) > 0
+                program["color"] = materials[mesh.material_index].diffuse \
+                    if 0 <= mesh.material_index < len(materials) else MESH_COLOR
                 palettes = skinning.joint_palette(group.world, mesh) if skinned else None
                 for c in range(group.count):        # one draw per character and mesh
                     rigid = group.world[c, mesh.node_joint] if mesh.node_joint >= 0 \

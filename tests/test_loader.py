@@ -208,3 +208,17 @@ def test_zero_ticks_per_second_means_25(models):
     assert clip.duration == pytest.approx(7.24)
     from game.info import describe
     assert "25 ticks/s (file said 0; default used)" in describe(model)
+
+
+def test_materials_give_the_diffuse_colour(models):
+    model = load_model(os.path.join(models, "FBX/huesitos.fbx"))
+    mesh = model.meshes[0]
+    assert model.materials[mesh.material_index].diffuse == pytest.approx((0.41, 0.48, 0.71), abs=0.01)
+    human = load_model(os.path.join(models, "Collada/human.zae"))
+    assert [m.name for m in human.materials][:2] == ["DefaultSkin", "Eye_brown"]
+
+
+def test_info_counts_vertices_with_more_than_four_weights(models):
+    from game.info import describe
+    text = describe(load_model(os.path.join(models, "FBX/animation_with_skeleton.fbx")))
+    assert "2883 vertices have more than 4 weights" in text
