@@ -190,3 +190,95 @@ def test_gpu_skinning_covers_the_cpu_reference(window, models, name, seconds):
         assert (~background_mask(render(window, viewer, renderer, seconds, hud=False))).sum() == 0
     finally:
         viewer.close()
+
+
+def _feedback_program(source: str, varyings: list[str]):
+    """The viewer's vertex shader linked for transform feedback (raw GL:
+    pyglet's ShaderProgram cannot declare feedback varyings before linking)."""
+    import ctypes
+    from pyglet import gl
+    shader = gl.glCreateShader(gl.GL_VERTEX_SHADER)
+    text = source.encode()
+    buffer = ctypes.create_string_buffer(text)
+    pointer = ctypes.cast(ctypes.pointer(ctypes.pointer(buffer)), ctypes.POINTER(ctypes.POINTER(gl.GLchar)))
+    gl.glShaderSource(shader, 1, pointer, None)
+    gl.glCompileShader(shader)
+    status = gl.GLint()
+    gl.glGetShaderiv(shader, gl.GL_COMPILE_STATUS, ctypes.byref(status))
+    assert status.value, "the skinning shader does not compile"
+    program = gl.glCreateProgram()
+    gl.glAttachShader(program, shader)
+    names = [ctypes.create_string_buffer(v.encode()) for v in varyings]
+    array = (ctypes.POINTER(gl.GLchar) * len(names))(*[ctypes.cast(n, ctypes.POINTER(gl.GLchar)) for n in names])
+    gl.glTransformFeedbackVaryings(program, len(names), array, gl.GL_INTERLEAVED_ATTRIBS)
+    gl.glLinkProgram(program)
+    gl.glGetProgramiv(program, gl.GL_LINK_STATUS, ctypes.byref(status))
+    assert status.value, "the skinning shader does not link for transform feedback"
+    return program
+
+
+@pytest.mark.parametrize("name, seconds", [("X/BCN_Epileptic.X", 1.3), ("FBX/animation_with_skeleton.fbx", 0.5)])
+def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, seconds):
+    """Transform feedback reads back the vertex shader's skinned positions
+    (assets/shaders/skinned.vert, the one the viewer draws with) and they
+    equal the CPU reference to float32 precision."""
+    import ctypes
+    from types import SimpleNamespace
+    from pyglet import gl
+    from game import gl_draw, skinning
+    from game.loader import load_model
+    from game.world import World
+    model = load_model(os.path.join(models, name))
+    world = World()
+    try:
+        world.spawn(model, seconds=seconds, speed=0.0)
+        world.step(0.0)
+        poses = next(iter(world.store)).world[0].copy()
+    finally:
+        world.close()
+    window.switch_to()
+    with open(os.path.join(ROOT, "assets", "shaders", "skinned.vert")) as handle:
+        program = _feedback_program(handle.read(), ["gl_Position"])
+    gl.glUseProgram(program)
+    location = lambda n: gl.glGetUniformLocation(program, n.encode())
+    identity = (gl.GLfloat * 16)(*np.eye(4, dtype=np.float32).flatten())
+    gl.glUniformMatrix4fv(location("view_proj"), 1, gl.GL_FALSE, identity)
+    gl.glUniform1i(location("skinned"), 1)
+    gl.glUniform1i(location("palette"), 0)
+    palette = gl_draw.PaletteTexture()
+    worst = 0.0
+    for mesh in model.meshes:
+        joints, weights, _ = skinning.pack_weights(mesh)
+        matrices = skinning.joint_palette(poses, mesh)
+        rigid = (gl.GLfloat * 16)(*np.asarray(mesh.node_matrix, np.float32).flatten(order="F"))
+        gl.glUniformMatrix4fv(location("rigid"), 1, gl.GL_FALSE, rigid)
+        palette.upload(matrices)
+        palette.bind(0)
+        buffer = gl_draw.MeshBuffer(SimpleNamespace(id=program), mesh.vertices, mesh.normals,
+                                    joints, weights, mesh.faces)
+        count = len(mesh.vertices)
+        out = gl.GLuint()
+        gl.glGenBuffers(1, ctypes.byref(out))
+        gl.glBindBuffer(gl.GL_TRANSFORM_FEEDBACK_BUFFER, out)
+        gl.glBufferData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, count * 16, None, gl.GL_STATIC_READ)
+        gl.glBindBufferBase(gl.GL_TRANSFORM_FEEDBACK_BUFFER, 0, out)
+        gl.glEnable(gl.GL_RASTERIZER_DISCARD)
+        buffer.vao.bind()
+        gl.glBeginTransformFeedback(gl.GL_POINTS)
+        gl.glDrawArrays(gl.GL_POINTS, 0, count)
+        gl.glEndTransformFeedback()
+        gl.glBindVertexArray(0)
+        gl.glDisable(gl.GL_RASTERIZER_DISCARD)
+        result = np.empty((count, 4), np.float32)
+        gl.glGetBufferSubData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, 0, result.nbytes, result.ctypes.data)
+        gl.glDeleteBuffers(1, ctypes.byref(out))
+        buffer.delete()
+        cpu, _ = skinning.skin_cpu(mesh, matrices, joints, weights)
+        size = float(np.ptp(cpu, axis=0).max())
+        assert np.allclose(result[:, 3], 1.0)
+        error = np.abs(result[:, :3] - cpu).max() / size
+        worst = max(worst, error)
+    palette.delete()
+    gl.glUseProgram(0)
+    gl.glDeleteProgram(program)
+    assert worst < 1e-5, worst
