@@ -189,7 +189,7 @@ class MeshBuffer:
     """One triangle mesh: positions, normals, 4 joint indices and 4 weights
     per vertex (static), and its index buffer; drawn with glDrawElements."""
 
-    def __init__(self, program: ShaderProgram, vertices, normals, joints, weights, faces):
+    def __init__(self, program: ShaderProgram, vertices, normals, joints, weights, faces, uvs=None):
         self.program = program
         self.vao = _VertexArray()
         self.data = _Buffer()
@@ -203,6 +203,9 @@ class MeshBuffer:
         self.heat = _Buffer()
         self.heat.upload(np.zeros(len(rows), np.float32))
         _attribute(program, "heat", 1, 4, 0)
+        self.uv = _Buffer()
+        self.uv.upload(np.zeros((len(rows), 2), np.float32) if uvs is None else np.asarray(uvs, np.float32))
+        _attribute(program, "uv", 2, 8, 0)
         self.indices = gl.GLuint()
         gl.glGenBuffers(1, ctypes.byref(self.indices))
         gl.glBindBuffer(gl.GL_ELEMENT_ARRAY_BUFFER, self.indices)
@@ -223,6 +226,7 @@ class MeshBuffer:
     def delete(self) -> None:
         self.data.delete()
         self.heat.delete()
+        self.uv.delete()
         if self.indices.value:
             gl.glDeleteBuffers(1, ctypes.byref(self.indices))
             self.indices = gl.GLuint()

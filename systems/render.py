@@ -38,13 +38,17 @@ class _MeshLook:
 
     def __init__(self, program, model):
         self.meshes = []
+        self.textures = {}          # material index -> pyglet texture (or None)
         for mesh in model.meshes:
             if len(mesh.faces) == 0 or not np.all(np.isfinite(mesh.vertices)):
                 continue
             joints, weights, _ = skinning.pack_weights(mesh)
             normals = mesh.normals if np.all(np.isfinite(mesh.normals)) else np.zeros_like(mesh.vertices)
+            uvs = mesh.uvs if mesh.uvs is not None and np.all(np.isfinite(mesh.uvs)) else None
             self.meshes.append((mesh, gl_draw.MeshBuffer(program, mesh.vertices, normals,
-                                                         joints, weights, mesh.faces)))
+                                                         joints, weights, mesh.faces, uvs)))
+        for index, material in enumerate(model.materials):
+            self.textures[index] = _load_texture(material.texture)
         self.heat_joint = None
 
     def show_weights_of(self, joint: int) -> None:
@@ -59,10 +63,28 @@ class _MeshLook:
             buffer.set_heat(np.clip(heat, 0.0, 1.0))
         self.heat_joint = joint
 
+    def texture_for(self, mesh):
+        """The mesh's diffuse texture, when its material has one that loaded and it has UVs."""
+        texture = self.textures.get(mesh.material_index)
+        return texture if texture is not None and mesh.uvs is not None else None
+
     def delete(self) -> None:
         for _, buffer in self.meshes:
             buffer.delete()
-        self.meshes = []
+        for texture in self.textures.values():
+            if texture is not None:
+                texture.delete()
+        self.meshes, self.textures = [], {}
+
+
+def _load_texture(path: str | None):
+    """A pyglet texture of ``path``, or None if there is none or it cannot be decoded."""
+    if not path:
+        return None
+    try:
+        return pyglet.image.load(path).get_texture()
+    except Exception:            # an unsupported or broken image: draw the colour only
+        return None
 
 
 class _SkeletonLook:
@@ -227,6 +249,7 @@ class RenderSystem:
         program["light_dir"] = tuple(LIGHT)
         program["color"] = MESH_COLOR
         program["palette"] = 0
+        program["diffuse_map"] = 1
         program["show_weights"] = int(overlays.weights)
         if overlays.wireframe:
             gl.glPolygonMode(gl.GL_FRONT_AND_BACK, gl.GL_LINE)
@@ -244,6 +267,11 @@ class RenderSystem:
                 skinned = len(mesh.bone_joints) > 0
                 program["color"] = materials[mesh.material_index].diffuse \
                     if 0 <= mesh.material_index < len(materials) else MESH_COLOR
+                texture = look.texture_for(mesh)
+                program["textured"] = int(texture is not None)
+                if texture is not None:
+                    gl.glActiveTexture(gl.GL_TEXTURE1)
+                    gl.glBindTexture(texture.target, texture.id)
                 palettes = skinning.joint_palette(group.world, mesh) if skinned else None
                 for c in range(group.count):        # one draw per character and mesh
                     rigid = group.world[c, mesh.node_joint] if mesh.node_joint >= 0 \

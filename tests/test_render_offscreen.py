@@ -282,3 +282,23 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
     gl.glUseProgram(0)
     gl.glDeleteProgram(program)
     assert worst < 1e-5, worst
+
+
+def test_diffuse_texture_is_drawn(window, models):
+    """BoxTextured.gltf: its PNG is found next to the file and drawn; without it
+    the box is one flat colour."""
+    from game.viewer import Viewer
+    from systems.render import RenderSystem
+    viewer = Viewer(os.path.join(models, "glTF2/BoxTextured-glTF/BoxTextured.gltf"), synchronous=True)
+    try:
+        assert viewer.model.materials[0].texture.endswith("CesiumLogoFlat.png")
+        viewer.overlays.grid = False
+        textured = render(window, viewer, RenderSystem(viewer.world.store), hud=False)
+        viewer.model.materials[0].texture = None
+        plain = render(window, viewer, RenderSystem(viewer.world.store), hud=False)
+        drawn = ~background_mask(plain)
+        assert drawn.sum() > 1000
+        colours = lambda image: len(np.unique(image[drawn] // 16, axis=0))
+        assert colours(textured) > colours(plain) + 5
+    finally:
+        viewer.close()

@@ -8,12 +8,14 @@ in vec3 normal;
 in vec4 joints;
 in vec4 weights;
 in float heat;              // skin weight of the selected joint (weights view)
+in vec2 uv;
 uniform mat4 view_proj;
 uniform mat4 rigid;
 uniform int skinned;
 uniform sampler2D palette;
 out vec3 v_normal;
 out float v_heat;
+out vec2 v_uv;
 
 mat4 bone(float index) {
     int base = int(index) * 4;
@@ -30,4 +32,5 @@ void main() {
     gl_Position = view_proj * (m * vec4(position, 1.0));
     v_normal = transpose(inverse(mat3(m))) * normal;
     v_heat = heat;
+    v_uv = uv;
 }
