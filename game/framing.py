@@ -37,13 +37,13 @@ def sample_positions(model: Model, library: ClipLibrary, clip: int, samples: int
 
 def skeleton_bounds(model: Model, library: ClipLibrary, clip: int) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) corners of the box around the visible joints over the
-    clip (the rest pose when ``clip`` is the rest index); the meshes when
-    there is no skeleton; a unit box around the origin when there is neither."""
+    clip (the rest pose when ``clip`` is the rest index) and the meshes as
+    stored (so a skeleton whose joints all sit at one point still frames its
+    mesh); a unit box around the origin when there is neither."""
     visible = model.skeleton.visible_indices()
+    points = _mesh_points(model)
     if len(visible):
-        points = sample_positions(model, library, clip)[:, visible].reshape(-1, 3)
-    else:
-        points = _mesh_points(model)
+        points = np.concatenate([sample_positions(model, library, clip)[:, visible].reshape(-1, 3), points])
     points = points[np.all(np.isfinite(points), axis=1)]
     if len(points) == 0:
         return np.full(3, -0.5), np.full(3, 0.5)

@@ -363,6 +363,17 @@ def _inside_one_mapping(low: int, high: int) -> bool:
     return False
 
 
+def _nearest_joint(node: int, nodes: _Nodes, node_to_joint: dict, world: np.ndarray):
+    """The joint a mesh's node moves with (itself or its nearest ancestor
+    joint, else -1) and the node's rest transform relative to that joint."""
+    n = node
+    while n >= 0 and n not in node_to_joint:
+        n = nodes.parents[n]
+    if n < 0:
+        return -1, np.eye(4)
+    return node_to_joint[n], np.linalg.inv(world[n]) @ world[node]
+
+
 def _build_meshes(raw_meshes, nodes: _Nodes, node_index: dict, node_to_joint: dict) -> list[Mesh]:
     world = None
     owner = {}
@@ -376,13 +387,14 @@ def _build_meshes(raw_meshes, nodes: _Nodes, node_index: dict, node_to_joint: di
         if world is None:
             world = _world_matrices(nodes)
         node = owner.get(m, 0)
+        joint, offset = _nearest_joint(node, nodes, node_to_joint, world)
         bones = [b for b in raw["bones"] if b[0] in node_index]
         bone_joints = np.array([node_to_joint[node_index[b[0]]] for b in bones], dtype=np.int32)
         counts = [len(b[2]) for b in bones]
         out.append(Mesh(
             name=raw["name"], vertices=raw["vertices"], normals=raw["normals"], uvs=raw["uvs"],
             faces=raw["faces"], material_index=raw["material"], node_name=nodes.names[node],
-            node_joint=node_to_joint.get(node, -1), node_matrix=world[node],
+            node_joint=joint, node_matrix=world[node], node_offset=offset,
             bone_joints=bone_joints,
             offsets=np.array([b[1] for b in bones]).reshape(-1, 4, 4),
             weight_vertex=np.concatenate([b[2] for b in bones]) if bones else np.zeros(0, np.uint32),

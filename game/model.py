@@ -130,8 +130,10 @@ class Mesh:
     ``bone_joints[b]`` is the skeleton joint of bone ``b``; ``offsets[b]``
     the bone's offset (inverse bind) matrix; the weights are packed as
     parallel arrays ``weight_vertex``, ``weight_bone``, ``weight_value``.
-    ``node_joint`` is the joint the mesh's node is (or -1), and
-    ``node_matrix`` that node's world transform at rest.
+    ``node_joint`` is the joint the mesh's node moves with (the node itself
+    or its nearest ancestor joint; -1 if none), ``node_offset`` the node's
+    rest transform relative to that joint, and ``node_matrix`` the node's
+    world transform at rest.
     """
 
     name: str
@@ -148,6 +150,7 @@ class Mesh:
     weight_vertex: np.ndarray   # uint32 (W,)
     weight_bone: np.ndarray     # int32 (W,)
     weight_value: np.ndarray    # float32 (W,)
+    node_offset: np.ndarray = field(default_factory=lambda: np.eye(4))  # node relative to node_joint
 
 
 @dataclass

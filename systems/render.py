@@ -274,7 +274,7 @@ class RenderSystem:
                     gl.glBindTexture(texture.target, texture.id)
                 palettes = skinning.joint_palette(group.world, mesh) if skinned else None
                 for c in range(group.count):        # one draw per character and mesh
-                    rigid = group.world[c, mesh.node_joint] if mesh.node_joint >= 0 \
+                    rigid = group.world[c, mesh.node_joint] @ mesh.node_offset if mesh.node_joint >= 0 \
                         else group.placement[c] @ mesh.node_matrix
                     gl_draw.set_matrix(program, "rigid", rigid)
                     program["skinned"] = int(skinned)

@@ -302,3 +302,24 @@ def test_diffuse_texture_is_drawn(window, models):
         assert colours(textured) > colours(plain) + 5
     finally:
         viewer.close()
+
+
+def test_rigid_meshes_follow_their_animated_joint(window, models):
+    """anims_with_full_rotations_between_keys.DAE: boxes on pivot nodes below
+    animated joints (no bones) move with those joints."""
+    from game.viewer import Viewer
+    from systems.render import RenderSystem
+    viewer = Viewer(os.path.join(models, "Collada/anims_with_full_rotations_between_keys.DAE"),
+                    synchronous=True)
+    try:
+        mesh = viewer.model.meshes[0]
+        assert len(mesh.bone_joints) == 0 and mesh.node_joint >= 0
+        viewer.playback().playing = False
+        o = viewer.overlays
+        o.joints = o.bones = o.grid = False
+        renderer = RenderSystem(viewer.world.store)
+        a = render(window, viewer, renderer, 2.0, hud=False)
+        b = render(window, viewer, renderer, 5.0, hud=False)
+        assert (~background_mask(a)).sum() > 50 and np.abs(a - b).sum() > 0
+    finally:
+        viewer.close()
