@@ -54,6 +54,7 @@ HELP = [
     ("U", "HUD"),
     ("H / F1", "this help"),
     ("F5", "reload the file"),
+    (", / .", "remove / add 10 characters (a crowd)"),
     ("drop a file", "open it (the current model stays if it fails)"),
     ("Esc", "quit"),
 ]

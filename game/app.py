@@ -97,7 +97,7 @@ class ViewerWindow:
         return pyglet.event.EVENT_HANDLED
 
 
-def run(path: str, clip_key=None) -> int:
+def run(path: str, clip_key=None, crowd: int = 1) -> int:
     """Open the window on ``path``; return the exit status when it closes."""
     from game.viewer import Viewer
     from systems.render import RenderSystem
@@ -108,7 +108,7 @@ def run(path: str, clip_key=None) -> int:
     except Exception as exc:       # NoSuchDisplayException and friends, raised on import
         raise ModelError("window", f"cannot open a window ({exc}); run it in a desktop "
                          "session (or under Xvfb), or render offscreen with --screenshot") from exc
-    viewer = Viewer(path, clip_key)
+    viewer = Viewer(path, clip_key, crowd=crowd)
     renderer = RenderSystem(viewer.world.store)
     handlers = ViewerWindow(window, viewer, renderer)   # pyglet holds handlers weakly: keep it
     pyglet.app.run(1 / 60)

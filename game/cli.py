@@ -38,6 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="render one frame offscreen (no display needed) to a PNG, then exit")
     parser.add_argument("--time", type=float, default=0.0, metavar="T",
                         help="seconds into the clip for --screenshot (default 0)")
+    parser.add_argument("--crowd", type=int, default=1, metavar="N",
+                        help="N characters of the model on a grid, each at its own phase and speed")
     parser.add_argument("--size", default="1280x720", metavar="WxH",
                         help="image size for --screenshot (default 1280x720)")
     return parser
@@ -82,18 +84,21 @@ def run(argv: list[str]) -> int:
         times = parse_times(args.times)
     elif args.times is not None:
         raise UsageError("--times is only used with --export-poses")
+    if not 1 <= args.crowd <= 100_000:
+        raise UsageError("--crowd must be between 1 and 100000")
     if not math.isfinite(args.time):
         raise UsageError("--time must be a finite number of seconds")
     from game import import_worker
     import_worker.prestart()          # its start-up overlaps with ours
     if args.screenshot:
         from game import screenshot
-        screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip)
+        screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip,
+                              args.crowd)
         return 0
     if not (args.info or args.export_poses):
         from game.loader import check_readable
         check_readable(args.model)
-        return _run_window(args.model, args.clip)
+        return _run_window(args.model, args.clip, args.crowd)
     from game.loader import load_model
     model = load_model(args.model)
     model.source = args.model
@@ -107,7 +112,7 @@ def run(argv: list[str]) -> int:
     return 0
 
 
-def _run_window(model: str, clip) -> int:
+def _run_window(model: str, clip, crowd: int = 1) -> int:
     from game.errors import ModelError
     hint = ("run it in a desktop session (or under Xvfb), or render offscreen with "
             "--screenshot OUT.png")
@@ -117,7 +122,7 @@ def _run_window(model: str, clip) -> int:
         from game import app          # importing pyglet.window needs the display
     except Exception as exc:
         raise ModelError("window", f"cannot open a window ({exc}); {hint}") from exc
-    return app.run(model, clip)
+    return app.run(model, clip, crowd)
 
 
 def main(argv: list[str] | None = None) -> int:

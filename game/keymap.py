@@ -11,7 +11,7 @@ _SPECIAL = {
     key.MINUS: "MINUS", key.NUM_SUBTRACT: "MINUS",
     key.BRACKETLEFT: "BRACKETLEFT", key.BRACKETRIGHT: "BRACKETRIGHT",
     key.F1: "F1", key.ESCAPE: "ESCAPE", key.PAGEUP: "PAGEUP", key.PAGEDOWN: "PAGEDOWN",
-    key.TAB: "TAB", key.F5: "F5",
+    key.TAB: "TAB", key.F5: "F5", key.COMMA: "COMMA", key.PERIOD: "PERIOD",
 }
 
 

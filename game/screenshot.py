@@ -34,12 +34,13 @@ def save_color_buffer(out: str) -> None:
         raise ModelError(out, f"cannot write the screenshot ({exc.strerror})") from exc
 
 
-def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_key=None) -> None:
+def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_key=None,
+               crowd: int = 1) -> None:
     """Render ``path`` at ``seconds`` of its clip (paused, clamped) into ``out``."""
     window = offscreen_window(*size)
     from game.viewer import Viewer
     from systems.render import RenderSystem
-    viewer = Viewer(path, clip_key, synchronous=True)
+    viewer = Viewer(path, clip_key, synchronous=True, crowd=crowd)
     try:
         renderer = RenderSystem(viewer.world.store)
         playback = viewer.playback()

@@ -73,8 +73,10 @@ def _timed(processor, timings: dict):
 
 
 class Viewer:
-    def __init__(self, path: str, clip_key=None, synchronous: bool = False):
+    def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1):
         self.path = path
+        self.crowd_size = max(1, int(crowd))
+        self.crowd: list[int] = []           # characters beyond the first
         self.world = World()
         self.input = InputState()
         self.overlays = Overlays()
@@ -125,14 +127,38 @@ class Viewer:
     def _install(self, prepared: Prepared) -> None:
         self.world.activate()
         if self.character is not None:
-            self.world.despawn(self.character)
+            for entity in [self.character] + self.crowd:
+                self.world.despawn(entity)
             self.world.store.groups.clear()
-            self.character = None
+            self.character, self.crowd = None, []
         self.model, self.library = prepared.model, prepared.library
+        self._prepared = prepared
         self.character = self.world.spawn(prepared.model, prepared.clip)
-        low, high = prepared.bounds
-        camera_math.frame_bounds(self.camera, low, high, self.camera_system.aspect)
+        self.resize_crowd(self.crowd_size)
         self.status = ""
+
+    def resize_crowd(self, count: int) -> None:
+        """Have ``count`` characters of the model on a square grid, each with
+        its own phase and a slightly different speed; frame them all."""
+        count = max(1, min(int(count), 100_000))
+        prepared = self._prepared
+        low, high = prepared.bounds
+        spacing = 1.3 * float(max(high[0] - low[0], high[2] - low[2], 1e-3))
+        side = int(np.ceil(np.sqrt(count)))
+        while len(self.crowd) + 1 > count:
+            self.world.despawn(self.crowd.pop())
+        duration = float(self.library.durations[prepared.clip])
+        for k in range(len(self.crowd) + 1, count):
+            placement = np.eye(4)
+            placement[0, 3], placement[2, 3] = (k % side) * spacing, (k // side) * spacing
+            phase = (k * 0.6180339887) % 1.0 * duration
+            speed = 1.0 + 0.15 * (((k * 0.7548776662) % 1.0) * 2.0 - 1.0)
+            self.crowd.append(self.world.spawn(prepared.model, prepared.clip, seconds=phase,
+                                               speed=speed, placement=placement))
+        self.crowd_size = count
+        rows = (count - 1) // side
+        extent = np.array([(min(count, side) - 1) * spacing, 0.0, rows * spacing])
+        camera_math.frame_bounds(self.camera, low, high + extent, self.camera_system.aspect)
 
     def set_viewport(self, width: int, height: int) -> None:
         """The window's size changed: F (and the first framing) fit this aspect."""
@@ -162,6 +188,10 @@ class Viewer:
         if "F5" in self.input.pressed:
             self.input.pressed[:] = [k for k in self.input.pressed if k != "F5"]
             self.reload()
+        if self.character is not None:
+            change = 10 * (self.input.pressed.count("PERIOD") - self.input.pressed.count("COMMA"))
+            if change:
+                self.resize_crowd(self.crowd_size + change)
 
     def _expire_status(self, elapsed: float) -> None:
         if self.status.startswith("error") and self._future is None:
@@ -212,6 +242,8 @@ class Viewer:
         playback = self.playback()
         if playback is not None:
             lines.append(self._playback_line(playback))
+            if self.crowd_size > 1:
+                lines.append(f"characters {self.crowd_size}   ( , / . remove / add 10)")
             visible = self.model.skeleton.visible_indices()
             if len(visible) and self.overlays.weights:
                 joint = int(visible[self.overlays.selected % len(visible)])

@@ -158,3 +158,35 @@ def test_f5_reloads(viewer):
     viewer._future.result(timeout=60)
     viewer.tick(1 / 60)
     assert viewer.status == "" and viewer.character is not None
+
+
+def test_crowd_grid_phases_and_keys():
+    import numpy as np
+    from game.world import World
+    v = Viewer(BOXING, synchronous=True, crowd=7)
+    try:
+        group = next(iter(v.world.store))
+        assert group.count == 7 and len(set(np.round(group.seconds, 6))) == 7
+        assert len(set(np.round(group.speed, 6))) > 1
+        v.tick(1 / 60)
+        # character k has exactly the pose one character has at its time and place
+        k = 5
+        single = World()
+        try:
+            single.spawn(v.model, seconds=float(group.seconds[k]), speed=0.0, placement=group.placement[k])
+            single.step(0.0)
+            alone = next(iter(single.store)).world[0]
+        finally:
+            single.close()
+        v.world.activate()
+        assert np.allclose(group.world[k], alone, atol=1e-9)
+        v.input.press("PERIOD")
+        v.tick(1 / 60)
+        assert group.count == 17 and "characters 17" in v.hud_text()
+        for _ in range(3):
+            v.input.press("COMMA")
+        v.tick(1 / 60)
+        assert group.count == 1
+        assert np.all(np.isfinite(group.world[:group.count]))
+    finally:
+        v.close()
