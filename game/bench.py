@@ -158,6 +158,18 @@ def _print_update(rows: list[dict], joints_per: int) -> None:
               f"{r['numpy_ms']:>9.3f} {r['numpy_mjps']:>7.2f} | {r['naive_ms']:>14.2f} {r['naive_mjps']:>7.3f}")
 
 
+def _bytes_per_character(model) -> int:
+    """Bytes of one character's rows in its group (pose, world matrices, playback)."""
+    from game.world import World
+    world = World()
+    try:
+        world.spawn(model)
+        group = next(iter(world.store))
+        return int(sum(b[0].nbytes for b in group._buffers.values()))
+    finally:
+        world.close()
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m game.bench")
     sub = parser.add_subparsers(dest="what", required=True)
@@ -172,6 +184,8 @@ def main(argv=None) -> int:
     crowd.add_argument("--characters", type=int, default=1000)
     crowd.add_argument("--frames", type=int, default=50)
     crowd.add_argument("--json", action="store_true")
+    crowd.add_argument("--table", action="store_true",
+                       help="N = 1, 10, 100, 1000, 10000 beside the numpy and naive baselines")
     args = parser.parse_args(argv)
     command = "python -m game.bench " + " ".join(argv if argv is not None else sys.argv[1:])
     if args.what == "load":
@@ -195,6 +209,19 @@ def main(argv=None) -> int:
         imported, first = kernel_startup(args.file)
         print(f"kernel start-up in a fresh process: import numba + kernels {imported * 1e3:.0f} ms, "
               f"first posed character {first * 1e3:.0f} ms (from numba's on-disk cache)")
+        return 0
+    if args.table:
+        print(f"command: {command}")
+        rows = []
+        for n in (1, 10, 100, 1000, 10000):
+            paths = ("kernels", "numpy", "naive") if n <= 100 else ("kernels", "numpy")
+            row = update_row(model, n, paths, max(5, args.frames // (1 + n // 1000)))
+            row.setdefault("naive_ms", float("nan"))
+            row.setdefault("naive_mjps", float("nan"))
+            rows.append(row)
+        _print_update(rows, model.skeleton.count)
+        per = _bytes_per_character(model)
+        print(f"memory: clip data stored once; per character {per} bytes of pose and playback state")
         return 0
     row = update_row(model, args.characters, ("kernels",), args.frames)
     result = {"characters": args.characters, "joints": row["joints"],
