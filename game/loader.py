@@ -104,13 +104,22 @@ def _read_scene(scene, lib, source: str, path: str) -> Model:
     skeleton, node_to_joint = _build_skeleton(nodes, joint_nodes, warnings)
     clips = [_build_clip(c, node_to_joint, warnings) for c in raw_clips]
     meshes = _build_meshes(raw_meshes, nodes, node_index, node_to_joint)
-    materials = [_read_material(scene.mMaterials[k].contents, path) for k in range(scene.mNumMaterials)]
+    materials = [_safe_material(scene, k, path) for k in range(scene.mNumMaterials)]
     return Model(source=source, skeleton=skeleton, clips=clips, meshes=meshes, warnings=warnings,
                  materials=materials)
 
 
 _FLOAT, _STRING = 1, 3            # aiPropertyTypeInfo
 _DIFFUSE_TEXTURE = 1              # aiTextureType_DIFFUSE
+
+
+def _safe_material(scene, index: int, path: str) -> Material:
+    """A material, or the default look when its properties cannot be read
+    (a material never makes a model fail to load)."""
+    try:
+        return _read_material(scene.mMaterials[index].contents, path)
+    except (ValueError, OSError, UnicodeError):
+        return Material()
 
 
 def _read_material(material, path: str) -> Material:
