@@ -172,10 +172,12 @@ def _read_nodes(root_ptr) -> _Nodes:
         names.append(assimp_abi.ai_string(node.mName))
         parents.append(parent)
         mats.append(assimp_abi.matrix4(node.mTransformation))
-        meshes.append([node.mMeshes[k] for k in range(node.mNumMeshes)])
-        child_count.append(node.mNumChildren)
-        for k in reversed(range(node.mNumChildren)):
-            stack.append((node.mChildren[k], index))
+        meshes.append([node.mMeshes[k] for k in range(node.mNumMeshes)] if node.mMeshes else [])
+        children = [node.mChildren[k] for k in range(node.mNumChildren)] if node.mChildren else []
+        children = [child for child in children if child]       # some importers leave NULLs
+        child_count.append(len(children))
+        for child in reversed(children):
+            stack.append((child, index))
     return _Nodes(names, parents, np.array(mats).reshape(-1, 4, 4), meshes, child_count)
 
 
@@ -230,6 +232,13 @@ def _build_skeleton(nodes: _Nodes, joint_nodes: list[int], warnings: list[str]):
         bases.append(world[p] if (p >= 0 and p not in node_to_joint) else np.eye(4))
     names = [nodes.names[n] for n in joint_nodes]
     rest = nodes.matrices[joint_nodes] if joint_nodes else np.zeros((0, 4, 4))
+    broken = ~np.all(np.isfinite(rest) & (np.abs(rest) < 1e12), axis=(1, 2))
+    if broken.any():                       # SVD cannot decompose them: identity, with a warning
+        rest = rest.copy()
+        rest[broken] = np.eye(4)
+        listed = ", ".join(f"'{nodes.names[joint_nodes[j]]}'" for j in np.flatnonzero(broken)[:6])
+        warnings.append(f"rest transform of {int(broken.sum())} joints ({listed}) is not finite "
+                        "or absurdly large; identity used")
     t, q, s, nonuniform = vqs.from_matrix(rest) if joint_nodes else (
         np.zeros((0, 3)), np.zeros((0, 4)), np.zeros(0), np.zeros(0, bool))
     for j in np.flatnonzero(nonuniform):

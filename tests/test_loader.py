@@ -222,3 +222,9 @@ def test_info_counts_vertices_with_more_than_four_weights(models):
     from game.info import describe
     text = describe(load_model(os.path.join(models, "FBX/animation_with_skeleton.fbx")))
     assert "2883 vertices have more than 4 weights" in text
+
+
+def test_null_child_pointers_are_skipped(models):
+    """assimp's RAW importer leaves NULL entries in a node's children."""
+    model = load_model(os.path.join(models, "RAW/WithColor.raw"))
+    assert model.meshes and model.skeleton.count == 0
