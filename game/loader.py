@@ -101,9 +101,10 @@ def _read_scene(scene, lib, source: str, path: str) -> Model:
     for clip in raw_clips:
         marked.update(clip["channels"].keys())
     joint_nodes = _select_joints(nodes, marked)
-    skeleton, node_to_joint = _build_skeleton(nodes, joint_nodes, warnings)
+    world = _world_matrices(nodes)                 # every node's rest world transform, once
+    skeleton, node_to_joint = _build_skeleton(nodes, joint_nodes, world, warnings)
     clips = [_build_clip(c, node_to_joint, warnings) for c in raw_clips]
-    meshes = _build_meshes(raw_meshes, nodes, node_index, node_to_joint)
+    meshes = _build_meshes(raw_meshes, nodes, node_index, node_to_joint, world)
     materials = [_safe_material(scene, k, path) for k in range(scene.mNumMaterials)]
     return Model(source=source, skeleton=skeleton, clips=clips, meshes=meshes, warnings=warnings,
                  materials=materials)
@@ -222,9 +223,8 @@ def _world_matrices(nodes: _Nodes) -> np.ndarray:
     return world
 
 
-def _build_skeleton(nodes: _Nodes, joint_nodes: list[int], warnings: list[str]):
+def _build_skeleton(nodes: _Nodes, joint_nodes: list[int], world: np.ndarray, warnings: list[str]):
     node_to_joint = {n: j for j, n in enumerate(joint_nodes)}
-    world = _world_matrices(nodes)
     parents, bases = [], []
     for n in joint_nodes:
         p = nodes.parents[n]
@@ -392,8 +392,8 @@ def _nearest_joint(node: int, nodes: _Nodes, node_to_joint: dict, world: np.ndar
     return node_to_joint[n], np.linalg.inv(world[n]) @ world[node]
 
 
-def _build_meshes(raw_meshes, nodes: _Nodes, node_index: dict, node_to_joint: dict) -> list[Mesh]:
-    world = None
+def _build_meshes(raw_meshes, nodes: _Nodes, node_index: dict, node_to_joint: dict,
+                  world: np.ndarray) -> list[Mesh]:
     owner = {}
     for n, mesh_ids in enumerate(nodes.meshes):
         for m in mesh_ids:
@@ -402,8 +402,6 @@ def _build_meshes(raw_meshes, nodes: _Nodes, node_index: dict, node_to_joint: di
     for m, raw in enumerate(raw_meshes):
         if not raw["triangles"] or len(raw["faces"]) == 0:
             continue
-        if world is None:
-            world = _world_matrices(nodes)
         node = owner.get(m, 0)
         joint, offset = _nearest_joint(node, nodes, node_to_joint, world)
         bones = [b for b in raw["bones"] if b[0] in node_index]
