@@ -67,15 +67,6 @@ def parse_times(text: str | None) -> list[float]:
     return times
 
 
-def _clip_index(model, key: str | None) -> int:
-    from game.errors import ModelError
-    try:
-        return model.find_clip(key)
-    except KeyError:
-        names = ", ".join(f"[{i}] {c.name}" for i, c in enumerate(model.clips)) or "none"
-        raise ModelError(model.source, f"has no clip '{key}' (clips: {names})") from None
-
-
 def run(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot)) > 1:
@@ -102,7 +93,7 @@ def run(argv: list[str]) -> int:
     from game.loader import load_model
     model = load_model(args.model)
     model.source = args.model
-    clip = _clip_index(model, args.clip)
+    clip = model.find_clip(args.clip)
     if args.export_poses:
         from game import pose_export
         pose_export.write_json(pose_export.export_poses(model, clip, times), args.export_poses)

@@ -175,16 +175,20 @@ class Model:
     # built once by the import worker or ClipLibrary.for_model.
     library: object = None
 
-    def find_clip(self, key: str | int | None) -> int:
-        """Index of a clip by name or index (``None``: the first); -1 if none exist."""
+    def find_clip(self, key: str | int | None, source: str | None = None) -> int:
+        """Index of a clip by name or index (``None``: the first); -1 if none exist.
+
+        An unknown clip raises ModelError naming ``source`` (default: the
+        model's source) and listing the clips there are.
+        """
         if key is None:
             return 0 if self.clips else -1
         if isinstance(key, str) and not key.lstrip("-").isdigit():
             for i, clip in enumerate(self.clips):
                 if clip.name == key:
                     return i
-            raise KeyError(key)
-        index = int(key)
-        if not 0 <= index < len(self.clips):
-            raise KeyError(key)
-        return index
+        elif 0 <= int(key) < len(self.clips):
+            return int(key)
+        from game.errors import ModelError
+        names = ", ".join(f"[{i}] {c.name}" for i, c in enumerate(self.clips)) or "none"
+        raise ModelError(source or self.source, f"has no clip '{key}' (clips: {names})")

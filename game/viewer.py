@@ -49,11 +49,7 @@ def prepare(path: str, clip_key=None) -> Prepared:
     from game.framing import skeleton_bounds
     from game.loader import load_model
     model = load_model(path)
-    try:
-        clip = model.find_clip(clip_key)
-    except KeyError:
-        names = ", ".join(f"[{i}] {c.name}" for i, c in enumerate(model.clips)) or "none"
-        raise ModelError(path, f"has no clip '{clip_key}' (clips: {names})") from None
+    clip = model.find_clip(clip_key, source=path)
     library = ClipLibrary.for_model(model)
     clip = clip if clip >= 0 else library.clip_count
     return Prepared(model, library, clip, skeleton_bounds(model, library, clip))
