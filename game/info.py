@@ -7,12 +7,17 @@ from game import diagnostics
 from game.model import KINDS, Model
 
 
+FIRST_TIMES = 5      # flip times listed per joint and kind
+NAME_WIDTH = 24      # joint-name column of the flip listing (longer names overflow it)
+
+
 def describe(model: Model) -> str:
+    flips = diagnostics.model_flips(model)
     lines = [f"model: {model.source}"]
     lines += _joint_lines(model)
-    lines += _clip_lines(model)
+    lines += _clip_lines(model, flips)
     lines += _mesh_lines(model)
-    lines += _warning_lines(model)
+    lines += _warning_lines(model, flips)
     return "\n".join(lines) + "\n"
 
 
@@ -42,7 +47,7 @@ def _joint_lines(model: Model) -> list[str]:
     return lines
 
 
-def _clip_lines(model: Model) -> list[str]:
+def _clip_lines(model: Model, flips: list[diagnostics.FlipTable]) -> list[str]:
     lines = [f"clips: {len(model.clips)}" + ("" if model.clips else " (no animation: rest pose)")]
     for i, clip in enumerate(model.clips):
         tps = f"{clip.ticks_per_second:g} ticks/s" + (" (file said 0; default used)"
@@ -54,7 +59,34 @@ def _clip_lines(model: Model) -> list[str]:
             if len(counts):
                 lines.append(f"      {kind} keys: {int(counts.sum())} in {len(counts)} tracks "
                              f"(per track {int(counts.min())}-{int(counts.max())})")
+        lines += flip_lines(model, flips[i])
     return lines
+
+
+def flip_lines(model: Model, table: diagnostics.FlipTable) -> list[str]:
+    """The flips of one clip: a summary line, then one line per joint and
+    kind (count, the first few times in seconds, the largest angle); no
+    lines at all when the clip has none."""
+    if not len(table):
+        return []
+    sign, jump = table.of_kind("sign"), table.of_kind("jump")
+    joints = len(np.unique(table.joints))
+    lines = [f"      rotation flips: {len(sign)} sign (consecutive keys q, -q), {len(jump)} jumps "
+             f"(> {table.jump_degrees:g} deg between consecutive keys) in {joints} joints"]
+    names = model.skeleton.names
+    width = min(max(len(names[j]) for j in table.joints), NAME_WIDTH)
+    for joint in np.unique(table.joints):
+        for kind, rows in (("sign", sign), ("jump", jump)):
+            mine = rows.of_joints(joint)
+            if len(mine):
+                lines.append(f"        {names[joint]:<{width}} {kind} {len(mine):>6} at "
+                             f"{_times(mine.times)} s (largest {mine.degrees.max():.1f} deg)")
+    return lines
+
+
+def _times(seconds: np.ndarray) -> str:
+    shown = ", ".join(f"{t:.4f}" for t in seconds[:FIRST_TIMES])
+    return shown + (", ..." if len(seconds) > FIRST_TIMES else "")
 
 
 def _mesh_lines(model: Model) -> list[str]:
@@ -75,16 +107,23 @@ def _mesh_lines(model: Model) -> list[str]:
     return lines
 
 
-def _warning_lines(model: Model) -> list[str]:
+def _counted(names: list[str], counts: dict[int, int]) -> str:
+    """``name (count)`` for the first 8 joints, then how many more."""
+    listed = ", ".join(f"{names[j]} ({n})" for j, n in sorted(counts.items())[:8])
+    return listed + (f" and {len(counts) - 8} more" if len(counts) > 8 else "")
+
+
+def _warning_lines(model: Model, flips: list[diagnostics.FlipTable]) -> list[str]:
     skeleton = model.skeleton
     warnings = list(model.warnings)
-    for clip in model.clips:
-        flips = diagnostics.sign_flips(clip)
-        if flips:
-            listed = ", ".join(f"{skeleton.names[j]} ({n})" for j, n in sorted(flips.items())[:8])
-            more = f" and {len(flips) - 8} more" if len(flips) > 8 else ""
+    for clip, table in zip(model.clips, flips):
+        sign, jump = table.counts("sign"), table.counts("jump")
+        if sign:
             warnings.append(f"clip '{clip.name}': consecutive rotation keys with opposite signs "
-                            f"(shortest-path slerp handles them): {listed}{more}")
+                            f"(shortest-path slerp handles them): {_counted(skeleton.names, sign)}")
+        if jump:
+            warnings.append(f"clip '{clip.name}': rotation jumps over {table.jump_degrees:g} deg "
+                            f"between consecutive keys: {_counted(skeleton.names, jump)}")
     still = diagnostics.unanimated_joints(model)
     if model.clips and still:
         names = [skeleton.names[j] for j in still]

@@ -28,6 +28,34 @@ def test_info_on_mocap(models):
     assert result.stderr == ""
 
 
+def test_info_lists_rotation_flips_per_clip_and_joint(models):
+    result = run(os.path.join(models, "BVH/01_01.bvh"), "--info")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    head = lines.index("      rotation flips: 14 sign (consecutive keys q, -q), 5 jumps "
+                       "(> 30 deg between consecutive keys) in 6 joints")
+    assert lines[head - 1].startswith("      scale keys:")          # under its clip
+    listed = [line.split() for line in lines[head + 1:head + 8]]
+    assert [(w[0], w[1], w[2]) for w in listed] == [
+        ("Hips", "sign", "2"), ("LeftArm", "jump", "1"), ("LeftForeArm", "sign", "12"),
+        ("LeftForeArm", "jump", "1"), ("LeftFingerBase", "jump", "1"), ("RightArm", "jump", "1"),
+        ("RThumb", "jump", "1")]
+    assert lines[head + 1].strip().startswith("Hips") and "at 9.2916, 16.6666 s" in lines[head + 1]
+    assert "at 0.0083, 0.5500, 6.0250, 6.3250, 10.2500, ... s" in lines[head + 3]   # first 5 times
+    assert "(largest 136.2 deg)" in lines[head + 4]
+    assert lines[head + 8].startswith("meshes:")
+    assert ("rotation jumps over 30 deg between consecutive keys: LeftArm (1), LeftForeArm (1), "
+            "LeftFingerBase (1), RightArm (1), RThumb (1)") in result.stdout
+
+
+def test_info_lists_no_flips_for_a_clean_clip():
+    result = run(os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx"), "--info")
+    assert result.returncode == 0, result.stderr
+    assert "rotation keys:" in result.stdout
+    assert "flips" not in result.stdout and "opposite signs" not in result.stdout
+    assert "jumps" not in result.stdout
+
+
 def test_info_imports_no_gl_and_no_kernels(models):
     code = ("import sys; sys.argv=['main.py', %r, '--info']; sys.path.insert(0, %r);"
             "from game.cli import main; main();"
