@@ -1,7 +1,10 @@
 """The window: a pyglet loop driving a :class:`game.viewer.Viewer`.
 
-Event handlers only record input into the viewer's InputState; the
-scheduled update runs the fixed steps; on_draw renders.  Imports pyglet's
+Event handlers only record input into the viewer's InputState (keys with
+Ctrl as "CTRL+<name>", mouse positions in framebuffer pixels, drag deltas
+in window pixels); a left press the viewer's UI claims (``ui_press``) goes
+to ``ui_drag`` / ``ui_release`` instead.  The scheduled update runs the
+fixed steps; on_draw renders.  Imports pyglet's
 window and GL: only ``main.py`` in window mode reaches this module.
 """
 from __future__ import annotations
@@ -11,10 +14,23 @@ import time
 
 import pyglet
 
+from components.input_state import key_with_modifiers
 from game.errors import ModelError
 from game.keymap import key_name
 
 WINDOW_SIZE = (1280, 720)
+_EXTRA_KEYS = {pyglet.window.key.RETURN: "RETURN", pyglet.window.key.NUM_ENTER: "RETURN"}
+_BUTTONS = {pyglet.window.mouse.LEFT: "LEFT", pyglet.window.mouse.MIDDLE: "MIDDLE",
+            pyglet.window.mouse.RIGHT: "RIGHT"}
+
+
+def _key_name(symbol):
+    """game.keymap's name for ``symbol``, plus the keys it does not name yet."""
+    return key_name(symbol) or _EXTRA_KEYS.get(symbol)
+
+
+def _button_name(button):
+    return _BUTTONS.get(button)
 
 
 def _config():
@@ -42,45 +58,93 @@ class ViewerWindow:
 
     def __init__(self, window, viewer, renderer):
         self.window, self.viewer, self.renderer = window, viewer, renderer
-        window.push_handlers(self)
         self._last = None
+        self._ui_captured = False       # a left press the viewer's UI took, until its release
+        window.push_handlers(self)
 
     # --- input: record only
+    def _framebuffer(self, x, y):
+        """Window coordinates -> framebuffer pixels (HiDPI: the framebuffer is larger)."""
+        width, height = self.window.get_framebuffer_size()
+        sx = width / self.window.width if self.window.width else 1.0
+        sy = height / self.window.height if self.window.height else 1.0
+        return x * sx, y * sy
+
     def on_key_press(self, symbol, modifiers):
-        name = key_name(symbol)
+        name = _key_name(symbol)
         if name == "ESCAPE":
             self.window.close()
             return pyglet.event.EVENT_HANDLED
         if name:
-            self.viewer.input.press(name)
+            self.viewer.input.press(key_with_modifiers(name, bool(modifiers & pyglet.window.key.MOD_CTRL)))
         return pyglet.event.EVENT_HANDLED
 
     def on_key_release(self, symbol, modifiers):
-        name = key_name(symbol)
+        name = _key_name(symbol)
         if name:
-            self.viewer.input.release(name)
+            self.viewer.input.release(name)      # with and without CTRL+
+
+    def _ui(self, name):
+        return getattr(self.viewer, name, None)
 
     def on_mouse_press(self, x, y, button, modifiers):
-        if button == pyglet.window.mouse.RIGHT:
-            self.viewer.input.look_active = True
+        fx, fy = self._framebuffer(x, y)
+        if button == pyglet.window.mouse.LEFT:
+            ui_press = self._ui("ui_press")
+            if ui_press is not None and ui_press(fx, fy):
+                self._ui_captured = True            # the timeline has it: no camera, no click
+                self.viewer.input.mouse_motion(fx, fy)
+                return pyglet.event.EVENT_HANDLED
+        name = _button_name(button)
+        if name:
+            self.viewer.input.mouse_press(name, fx, fy)
 
     def on_mouse_release(self, x, y, button, modifiers):
-        if button == pyglet.window.mouse.RIGHT:
-            self.viewer.input.look_active = False
+        fx, fy = self._framebuffer(x, y)
+        if button == pyglet.window.mouse.LEFT and self._ui_captured:
+            self._end_ui(fx, fy)
+            return pyglet.event.EVENT_HANDLED
+        name = _button_name(button)
+        if name:
+            self.viewer.input.mouse_release(name, fx, fy)
 
     def on_mouse_drag(self, x, y, dx, dy, buttons, modifiers):
-        if buttons & pyglet.window.mouse.RIGHT and self.viewer.input.look_active:
-            self.viewer.input.look_dx += dx
-            self.viewer.input.look_dy += dy
+        fx, fy = self._framebuffer(x, y)
+        names = {name for button, name in _BUTTONS.items() if buttons & button}
+        if self._ui_captured and "LEFT" in names:
+            names.discard("LEFT")
+            ui_drag = self._ui("ui_drag")
+            if ui_drag is not None:
+                ui_drag(fx, fy)
+        self.viewer.input.mouse_drag(names, fx, fy, dx, dy)
+
+    def on_mouse_motion(self, x, y, dx, dy):
+        self.viewer.input.mouse_motion(*self._framebuffer(x, y))
+
+    def on_mouse_scroll(self, x, y, scroll_x, scroll_y):
+        self.viewer.input.scroll(scroll_y)
+
+    def _end_ui(self, fx, fy):
+        self._ui_captured = False
+        ui_release = self._ui("ui_release")
+        if ui_release is not None:
+            ui_release(fx, fy)
+
+    def _lost_focus(self):
+        """No stuck keys, buttons or UI drag after alt-tab."""
+        if self._ui_captured:
+            state = self.viewer.input
+            self._end_ui(state.mouse_x or 0.0, state.mouse_y or 0.0)
+        self.viewer.input.release_all()
 
     def on_file_drop(self, x, y, paths):
         self.viewer.input.dropped.extend(paths)
 
     def on_deactivate(self):
-        self.viewer.input.release_all()      # no stuck keys or mouse look after alt-tab
+        self._lost_focus()
 
     def on_hide(self):
-        self.viewer.input.release_all()
+        self._lost_focus()
 
     def on_resize(self, width, height):
         self.viewer.set_viewport(width, height)   # pyglet's own handler still sets the projection

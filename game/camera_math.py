@@ -1,4 +1,4 @@
-"""Fly-camera maths: pure functions over a :class:`components.camera.Camera`.
+"""Camera maths: pure functions over a :class:`components.camera.Camera`.
 
 Conventions (the same as ``components/camera.py``):
 
@@ -10,7 +10,16 @@ Conventions (the same as ``components/camera.py``):
   reaches clip space as ``proj @ view @ [p, 1]``; view space is right-handed
   with the camera at the origin looking along -Z, +Y up;
 * window pixels have their origin at the bottom-left (OpenGL window
-  coordinates), x to the right, y up.
+  coordinates), x to the right, y up;
+* in every mode ``yaw`` / ``pitch`` are the view direction; in orbit and
+  follow the eye is ``target - distance * forward`` (:func:`eye`).
+
+Mode switches (:func:`set_mode`) never move the view: fly -> orbit keeps
+the eye and the direction and puts the target on the view ray, at the depth
+of the focus point (the point of the ray nearest to it), or at the framing
+distance when the focus is unknown or behind the camera; R then centres the
+focus exactly (:func:`reset`).  Orbit -> follow keeps everything and anchors
+the offset to the followed point on the next step; back to fly keeps the eye.
 
 Nothing here touches a window or OpenGL.
 """
@@ -20,7 +29,7 @@ import math
 
 import numpy as np
 
-from components.camera import Camera
+from components.camera import MODES, Camera
 
 UP = np.array([0.0, 1.0, 0.0])
 PITCH_LIMIT = math.radians(89.0)    # |pitch| never reaches 90°: forward stays off the up axis
@@ -34,6 +43,8 @@ MIN_RELATIVE_SIZE = 1e-6            # ... and at least this times the box centre
 CROSSING_SECONDS = 1.5              # framed move_speed crosses the box diagonal in this time
 NEAR_PER_SIZE = 1e-3                # near = size / 1000
 FAR_PER_SIZE = 100.0                # far = size * 100 + distance
+MIN_DISTANCE_PER_NEAR = 4.0         # orbit distance >= 4 near ...
+MAX_DISTANCE_PER_FAR = 0.5          # ... and <= far / 2, so the target is always drawn
 
 
 def forward(cam: Camera) -> np.ndarray:
@@ -58,14 +69,111 @@ def clamp_pitch(pitch: float) -> float:
     return min(max(pitch, -PITCH_LIMIT), PITCH_LIMIT)
 
 
+def view_up(cam: Camera) -> np.ndarray:
+    """Unit vector (world) up on the screen: ``right x forward`` (tilts with pitch)."""
+    return np.cross(right(cam), forward(cam))
+
+
+def valid_point(point) -> np.ndarray | None:
+    """``point`` as a float64 3-vector, or None when it is None, not a
+    3-vector or not finite (what the viewer's focus / follow points allow)."""
+    if point is None:
+        return None
+    try:
+        p = np.array(point, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return p if p.shape == (3,) and np.all(np.isfinite(p)) else None
+
+
+def eye(cam: Camera) -> np.ndarray:
+    """Where the camera is (world): ``position`` in fly mode, else
+    ``target - distance * forward`` (orbit and follow)."""
+    if cam.mode == "fly":
+        return np.asarray(cam.position, dtype=np.float64)
+    return np.asarray(cam.target, dtype=np.float64) - float(cam.distance) * forward(cam)
+
+
+def sync_eye(cam: Camera) -> None:
+    """Orbit / follow: set ``position`` to the eye (nothing in fly mode)."""
+    if cam.mode != "fly":
+        cam.position = eye(cam)
+
+
+def distance_limits(cam: Camera) -> tuple[float, float]:
+    """(lowest, highest) orbit distance: 4 x near .. far / 2 (world units)."""
+    low = MIN_DISTANCE_PER_NEAR * float(cam.near)
+    return low, max(MAX_DISTANCE_PER_FAR * float(cam.far), low)
+
+
+def clamp_distance(cam: Camera, distance: float) -> float:
+    """``distance`` within :func:`distance_limits` (the framing distance if not finite)."""
+    low, high = distance_limits(cam)
+    distance = float(distance) if math.isfinite(distance) else float(cam.home_distance)
+    return min(max(distance, low), high)
+
+
+def pan_scale(cam: Camera, viewport_height: float) -> float:
+    """World units per pixel at the target's depth, for a viewport
+    ``viewport_height`` pixels high (720 when not positive / finite)."""
+    height = viewport_height if math.isfinite(viewport_height) and viewport_height > 0 else 720.0
+    return 2.0 * float(cam.distance) * math.tan(math.radians(cam.fov_y_degrees) / 2.0) / height
+
+
+def bounds_centre(cam: Camera) -> np.ndarray | None:
+    """Centre of the framed bounds, or None before anything was framed."""
+    if cam.bounds_low is None or cam.bounds_high is None:
+        return None
+    return valid_point((np.asarray(cam.bounds_low, float) + np.asarray(cam.bounds_high, float)) / 2.0)
+
+
+def orbit_centre(cam: Camera) -> np.ndarray | None:
+    """What orbit turns around: ``focus_point``, else the bounds' centre, else None."""
+    focus = valid_point(cam.focus_point)
+    return focus if focus is not None else bounds_centre(cam)
+
+
+def enter_orbit(cam: Camera) -> None:
+    """Orbit from the current fly view without moving it: the eye and the
+    direction stay, the target goes on the view ray at the depth of the
+    focus (:func:`orbit_centre`) if that is in front, else at the framing
+    distance."""
+    position = np.asarray(cam.position, dtype=np.float64)
+    centre, f = orbit_centre(cam), forward(cam)
+    depth = float(np.dot(centre - position, f)) if centre is not None else math.nan
+    low, _ = distance_limits(cam)
+    cam.distance = clamp_distance(cam, depth if depth > low else cam.home_distance)
+    cam.target = position + cam.distance * f
+
+
+def next_mode(mode: str) -> str:
+    """The mode C switches to: fly -> orbit -> follow -> fly."""
+    return MODES[(MODES.index(mode) + 1) % len(MODES)] if mode in MODES else MODES[0]
+
+
+def set_mode(cam: Camera, mode: str) -> None:
+    """Switch ``cam`` to ``mode`` (one of MODES) keeping the view (see the module docstring)."""
+    if mode not in MODES:
+        raise ValueError(f"camera mode must be one of {MODES}, got {mode!r}")
+    if mode == cam.mode:
+        return
+    if mode == "fly":
+        cam.position = eye(cam)
+    elif cam.mode == "fly":
+        enter_orbit(cam)
+    cam.follow_offset = None          # follow anchors to the followed point on its next step
+    cam.mode = mode
+    sync_eye(cam)
+
+
 def view_matrix(cam: Camera) -> np.ndarray:
-    """World -> view 4x4: the camera position goes to the origin, forward to -Z,
-    right to +X (a rigid transform, no scale)."""
+    """World -> view 4x4: the eye (:func:`eye`, every mode) goes to the
+    origin, forward to -Z, right to +X (a rigid transform, no scale)."""
     f, r = forward(cam), right(cam)
     u = np.cross(r, f)
     view = np.eye(4)
     view[0, :3], view[1, :3], view[2, :3] = r, u, -f
-    view[:3, 3] = -view[:3, :3] @ np.asarray(cam.position, dtype=np.float64)
+    view[:3, 3] = -view[:3, :3] @ eye(cam)
     return view
 
 
@@ -142,6 +250,9 @@ def frame_bounds(cam: Camera, low, high, aspect: float = DEFAULT_ASPECT) -> None
     ``move_speed`` (box diagonal per CROSSING_SECONDS) from the size, stores
     the pose as the home pose and the box as ``bounds_low/high``.  ``low`` and
     ``high`` may come in either order per axis; a point box frames MIN_SIZE.
+    In every mode the orbit state follows: ``target`` = the box centre,
+    ``distance`` = ``home_distance`` = the framing distance (follow mode
+    re-anchors its offset on its next step).
     """
     a, b = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
     if a.shape != (3,) or b.shape != (3,) or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
@@ -155,9 +266,26 @@ def frame_bounds(cam: Camera, low, high, aspect: float = DEFAULT_ASPECT) -> None
     cam.move_speed = size / CROSSING_SECONDS
     cam.home_position, cam.home_yaw, cam.home_pitch = cam.position.copy(), cam.yaw, cam.pitch
     cam.bounds_low, cam.bounds_high = low, high
+    cam.target, cam.distance, cam.home_distance = (low + high) / 2.0, distance, distance
+    cam.follow_offset = None
 
 
 def reset(cam: Camera) -> None:
-    """Put ``cam`` back at its home pose (position, yaw, pitch)."""
-    cam.position = np.array(cam.home_position, dtype=np.float64)
+    """R: put ``cam`` back at the start of its mode.
+
+    Fly: the home pose (position, yaw, pitch).  Orbit: the home yaw / pitch
+    at the framing distance (``home_distance``) around :func:`orbit_centre`
+    (the current target when that is unknown).  Follow: the same around the
+    followed point (zero offset; the orbit centre while it is unknown).
+    """
     cam.yaw, cam.pitch = float(cam.home_yaw), clamp_pitch(float(cam.home_pitch))
+    if cam.mode == "fly":
+        cam.position = np.array(cam.home_position, dtype=np.float64)
+        return
+    followed = valid_point(cam.follow_point) if cam.mode == "follow" else None
+    centre = followed if followed is not None else orbit_centre(cam)
+    if centre is not None:
+        cam.target = centre
+    cam.distance = clamp_distance(cam, cam.home_distance)
+    cam.follow_offset = np.zeros(3) if followed is not None else None
+    sync_eye(cam)

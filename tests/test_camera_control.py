@@ -412,6 +412,360 @@ def test_f_uses_the_systems_aspect(camera_world):
     assert_in_view(cam, cam.bounds_low, cam.bounds_high, 9 / 16, 540)
 
 
+# --- modes: orbit and follow ------------------------------------------------
+
+def orbiter(mode="orbit", target=(0.0, 1.0, 0.0), distance=4.0, yaw=0.0, pitch=0.0, **camera):
+    """A camera entity already in ``mode`` around ``target`` (eye kept in sync)."""
+    cam, state = make(**camera)
+    cam.mode, cam.target, cam.distance, cam.yaw, cam.pitch = mode, np.array(target, float), distance, yaw, pitch
+    cm.sync_eye(cam)
+    return cam, state
+
+
+def eye_and_view(cam):
+    return cm.eye(cam).copy(), cm.view_matrix(cam)
+
+
+def assert_looks_at_target(cam):
+    assert np.linalg.norm(cm.eye(cam) - cam.target) == pytest.approx(cam.distance)
+    assert cam.position == pytest.approx(cm.eye(cam), abs=1e-9)
+    assert cm.view_matrix(cam) @ [*cam.target, 1.0] == pytest.approx([0, 0, -cam.distance, 1], abs=1e-9)
+
+
+def test_c_cycles_fly_orbit_follow_fly(camera_world):
+    cam, state = make()
+    seen = []
+    for _ in range(4):
+        state.press("C")
+        esper.process(0.0)
+        state.end_step()
+        seen.append(cam.mode)
+    assert seen == ["orbit", "follow", "fly", "orbit"]
+    assert [cm.next_mode(m) for m in ("fly", "orbit", "follow", "bad")] == ["orbit", "follow", "fly", "fly"]
+
+
+def test_set_mode_rejects_unknown_modes():
+    with pytest.raises(ValueError, match="fly"):
+        cm.set_mode(Camera(), "spin")
+
+
+@pytest.mark.parametrize("focus", [None, [0.0, 1.0, -6.0], [3.0, 0.0, -2.0], [0.0, 2.0, 10.0], [np.nan, 0, 0]])
+@pytest.mark.parametrize("yaw, pitch", [(0.0, 0.0), (0.7, -0.3), (-2.5, 1.2)])
+def test_switching_modes_keeps_the_view(camera_world, focus, yaw, pitch):
+    cam, state = make(yaw=yaw, pitch=pitch, focus_point=None if focus is None else np.array(focus))
+    cam.follow_point = np.array([1.0, 1.0, 1.0])
+    for _ in range(3):
+        before, view = eye_and_view(cam)
+        state.press("C")
+        esper.process(0.25)        # the follow point stands still: nothing moves
+        state.end_step()
+        assert cm.eye(cam) == pytest.approx(before, abs=1e-9)
+        assert cm.view_matrix(cam) == pytest.approx(view, abs=1e-9)
+        assert (cam.yaw, cam.pitch) == approx((yaw, pitch))
+    assert cam.mode == "fly" and cam.position == pytest.approx(START, abs=1e-9)
+
+
+def test_entering_orbit_puts_the_target_on_the_view_ray_at_the_focus_depth(camera_world):
+    cam, state = make(pressed=["C"], focus_point=np.array([2.0, 1.0, -7.0]))    # 10 ahead, off to the side
+    esper.process(0.0)
+    assert cam.mode == "orbit"
+    assert cam.distance == pytest.approx(10.0)
+    assert cam.target == approx([1.0, 2.0, -7.0])       # the ray's point nearest the focus
+    assert_looks_at_target(cam)
+
+
+@pytest.mark.parametrize("focus", [None, [1.0, 2.0, 9.0]])     # unknown / behind the camera
+def test_entering_orbit_without_a_focus_ahead_uses_the_framing_distance(camera_world, focus):
+    cam, _ = make(pressed=["C"], home_distance=3.0, focus_point=None if focus is None else np.array(focus))
+    esper.process(0.0)
+    assert cam.distance == pytest.approx(3.0)
+    assert cam.target == approx([1.0, 2.0, 0.0])
+
+
+def test_entering_orbit_falls_back_to_the_bounds_centre(camera_world):
+    cam, _ = make(pressed=["C"], bounds_low=np.array([0.0, 0.0, -6.0]), bounds_high=np.array([2.0, 4.0, -4.0]))
+    esper.process(0.0)
+    assert cam.distance == pytest.approx(8.0)
+
+
+def test_view_matrix_in_orbit_looks_at_the_target():
+    cam = Camera(mode="orbit", target=np.array([1.0, 2.0, 3.0]), distance=5.0, yaw=0.4, pitch=-0.5,
+                 position=np.array([99.0, 99.0, 99.0]))       # a stale position is not used
+    assert cm.eye(cam) == approx(np.array([1.0, 2.0, 3.0]) - 5.0 * cm.forward(cam))
+    assert cm.view_matrix(cam) @ [1.0, 2.0, 3.0, 1.0] == approx([0, 0, -5, 1])
+    vp = cm.projection_matrix(cam, 16 / 9) @ cm.view_matrix(cam)
+    assert cm.project(vp, [1.0, 2.0, 3.0], 1280, 720)[:2] == pytest.approx([640, 360])
+
+
+def test_left_drag_orbits_like_grabbing_the_model(camera_world):
+    cam, state = orbiter(orbit_radians_per_pixel=0.01)
+    state.orbit_dx, state.orbit_dy, state.orbit_active = 50.0, 20.0, True
+    esper.process(1 / 120)
+    assert (cam.yaw, cam.pitch) == approx((-0.5, 0.2))     # drag right: the eye goes left; up: below
+    assert cm.eye(cam)[0] < 0 and cm.eye(cam)[1] < 1.0
+    assert cam.target == approx([0, 1, 0]) and cam.distance == 4.0
+    assert_looks_at_target(cam)
+
+
+def test_right_drag_orbits_too_and_a_flick_released_before_the_step_counts(camera_world):
+    cam, state = orbiter(orbit_radians_per_pixel=0.01)
+    state.look_dx, state.orbit_dx = 10.0, 20.0          # buttons already up again
+    esper.process(1 / 120)
+    assert cam.yaw == pytest.approx(-0.3)
+
+
+@pytest.mark.parametrize("dy, limit", [(1e6, 89.0), (-1e6, -89.0)])
+def test_orbit_pitch_is_clamped(camera_world, dy, limit):
+    cam, state = orbiter()
+    state.orbit_dy, state.orbit_active = dy, True
+    esper.process(1 / 120)
+    assert cam.pitch == pytest.approx(math.radians(limit))
+    assert_looks_at_target(cam)
+
+
+def test_wheel_zooms_multiplicatively(camera_world):
+    cam, state = orbiter(zoom_per_notch=0.8)
+    state.scroll_y = 2.0
+    esper.process(1 / 120)
+    assert cam.distance == pytest.approx(4.0 * 0.64)
+    state.end_step()
+    state.scroll_y = -3.0
+    esper.process(1 / 120)
+    assert cam.distance == pytest.approx(4.0 * 0.64 / 0.512)
+    assert_looks_at_target(cam)
+
+
+@pytest.mark.parametrize("notches, limit", [(1e4, "low"), (-1e4, "high"), (math.inf, None), (math.nan, None)])
+def test_wheel_zoom_is_clamped(camera_world, notches, limit):
+    cam, state = orbiter(near=0.1, far=100.0)
+    state.scroll_y = notches
+    esper.process(1 / 120)
+    low, high = cm.distance_limits(cam)
+    assert (low, high) == approx((0.4, 50.0))
+    assert cam.distance == pytest.approx({"low": low, "high": high, None: 4.0}[limit])
+    assert np.all(np.isfinite(cam.position))
+
+
+def test_w_s_zoom_with_dt_and_shift(camera_world):
+    cam, _ = orbiter(held={"W"}, zoom_per_second=1.0)
+    fast, _ = orbiter(held={"S", "SHIFT"}, zoom_per_second=1.0, fast_factor=4.0)
+    esper.process(0.5)
+    assert cam.distance == pytest.approx(4.0 * math.exp(-0.5))
+    assert fast.distance == pytest.approx(4.0 * math.exp(2.0))
+    assert cam.target == approx([0, 1, 0])
+
+
+@pytest.mark.parametrize("held, yaw, pitch", [
+    ({"A"}, -0.75, 0.0), ({"D"}, 0.75, 0.0), ({"Q"}, 0.0, -0.75), ({"E"}, 0.0, 0.75),
+    ({"A", "D"}, 0.0, 0.0), ({"D", "E", "SHIFT"}, 3.0, math.radians(89)),
+])
+def test_keys_orbit(camera_world, held, yaw, pitch):
+    cam, _ = orbiter(held=held, orbit_radians_per_second=1.5, fast_factor=4.0)
+    esper.process(0.5)
+    assert (cam.yaw, cam.pitch) == approx((yaw, pitch))
+    assert_looks_at_target(cam)
+
+
+def test_a_moves_the_eye_left_and_q_moves_it_up(camera_world):
+    left, _ = orbiter(held={"A"})
+    high, _ = orbiter(held={"Q"})
+    esper.process(0.2)
+    assert left.position[0] < 0 and high.position[1] > 1.0      # from +Z: left is -X
+
+
+def test_w_in_orbit_zooms_instead_of_flying(camera_world):
+    cam, _ = orbiter(held={"W", "D"})
+    esper.process(0.25)
+    assert cam.target == approx([0, 1, 0]) and cam.distance < 4.0
+
+
+def test_middle_drag_pans_with_the_cursor(camera_world):
+    system = esper.get_processor(CameraControlSystem)
+    system.set_viewport(1000, 500)
+    cam, state = orbiter(yaw=0.6, pitch=-0.4, fov_y_degrees=60.0, distance=10.0)
+    width, height = 1000, 500
+    point = cam.target.copy()                     # the point under the cursor at the centre
+    state.pan_dx, state.pan_dy, state.pan_active = 30.0, -20.0, True
+    esper.process(1 / 120)
+    vp = cm.projection_matrix(cam, width / height) @ cm.view_matrix(cam)
+    assert cm.project(vp, point, width, height)[:2] == pytest.approx([530, 230])
+    assert np.linalg.norm(cam.target - point) == pytest.approx(
+        math.hypot(30, 20) * 2 * 10 * math.tan(math.radians(30)) / 500)
+    assert (cam.yaw, cam.pitch, cam.distance) == approx((0.6, -0.4, 10.0))
+    assert_looks_at_target(cam)
+
+
+def test_set_viewport_sets_aspect_and_height():
+    system = CameraControlSystem()
+    assert system.viewport_height == camera_control.DEFAULT_VIEWPORT_HEIGHT
+    system.set_viewport(800, 400)
+    assert (system.aspect, system.viewport_height) == (2.0, 400.0)
+    system.set_viewport(800, 0)
+    assert (system.aspect, system.viewport_height) == (1.0, camera_control.DEFAULT_VIEWPORT_HEIGHT)
+
+
+def test_fly_ignores_orbit_pan_and_wheel(camera_world):
+    cam, state = make()
+    state.orbit_dx, state.pan_dx, state.scroll_y = 40.0, 30.0, 3.0
+    state.orbit_active = state.pan_active = True
+    esper.process(0.5)
+    assert pose(cam) == approx([*START, 0, 0])
+
+
+def follower(**camera):
+    camera.setdefault("follow_seconds", 0.0)
+    cam, state = orbiter("follow", target=(1.0, 1.0, 0.0), **camera)
+    cam.follow_point = np.array([0.0, 1.0, 0.0])
+    return cam, state
+
+
+def test_follow_keeps_the_offset_while_the_point_moves(camera_world):
+    cam, state = follower()
+    esper.process(1 / 120)                         # anchors: offset (1, 0, 0)
+    assert cam.follow_offset == approx([1, 0, 0])
+    start = cm.eye(cam) - cam.follow_point
+    for k in range(1, 31):
+        cam.follow_point = np.array([0.1 * k, 1.0, -0.05 * k])
+        esper.process(1 / 120)
+        assert cam.target == approx(cam.follow_point + [1, 0, 0])
+        assert cm.eye(cam) - cam.follow_point == approx(start)
+    assert (cam.yaw, cam.pitch, cam.distance) == (0.0, 0.0, 4.0)
+
+
+def test_follow_smooths_with_its_time_constant(camera_world):
+    cam, _ = follower(follow_seconds=0.15)
+    esper.process(1 / 120)
+    cam.follow_point = np.array([3.0, 1.0, 0.0])    # a jump (a loop wrapping, another joint)
+    esper.process(0.15)
+    assert cam.target == approx([1 + 3 * (1 - math.exp(-1)), 1, 0])
+    for _ in range(480):                            # 4 s: e^(-26) of the way left
+        esper.process(1 / 120)
+    assert cam.target == pytest.approx([4, 1, 0], abs=1e-9)
+
+
+def test_follow_smoothing_never_jumps(camera_world):
+    cam, _ = follower(follow_seconds=0.15)
+    esper.process(1 / 120)
+    cam.follow_point = np.array([-50.0, 1.0, 0.0])   # root motion wrapping back to the start
+    previous = cam.position.copy()
+    for _ in range(120):
+        esper.process(1 / 120)
+        assert np.linalg.norm(cam.position - previous) <= 51 * (1 - math.exp(-1 / 18)) + 1e-9
+        previous = cam.position.copy()
+
+
+@pytest.mark.parametrize("lost", [None, np.array([np.nan, 0.0, 0.0]), np.array([1.0, 2.0])])
+def test_follow_without_a_point_stays(camera_world, lost):
+    cam, _ = follower()
+    esper.process(1 / 120)
+    cam.follow_point = lost
+    esper.process(0.5)
+    assert cam.target == approx([1, 1, 0])
+    cam.follow_point = np.array([0.0, 2.0, 0.0])    # back: the same offset
+    esper.process(1 / 120)
+    assert cam.target == approx([1, 2, 0])
+
+
+def test_follow_anchors_to_the_first_point_seen(camera_world):
+    cam, _ = follower()
+    cam.follow_point = None
+    esper.process(0.1)
+    cam.follow_point = np.array([5.0, 0.0, 0.0])
+    esper.process(0.1)
+    assert cam.target == approx([1, 1, 0]) and cam.follow_offset == approx([-4, 1, 0])
+
+
+def test_pan_in_follow_moves_the_offset(camera_world):
+    cam, state = follower()
+    esper.process(1 / 120)
+    state.pan_dx = -100.0
+    esper.process(1 / 120)
+    state.end_step()
+    shifted = cam.target.copy()
+    assert shifted[0] > 1.0
+    cam.follow_point = cam.follow_point + [0.0, 0.5, 0.0]
+    esper.process(1 / 120)
+    assert cam.target == approx(shifted + [0, 0.5, 0])
+
+
+def test_follow_point_moves_nothing_in_orbit(camera_world):
+    cam, _ = orbiter()
+    cam.follow_point = np.array([9.0, 9.0, 9.0])
+    esper.process(0.5)
+    assert cam.target == approx([0, 1, 0])
+
+
+def test_r_in_orbit_centres_the_focus_at_the_framing_distance(camera_world):
+    cam, state = orbiter(yaw=1.0, pitch=0.5, distance=9.0, home_yaw=0.2, home_pitch=-0.3, home_distance=2.5)
+    cam.focus_point = np.array([4.0, 0.0, -1.0])
+    state.press("R")
+    esper.process(1 / 120)
+    assert cam.mode == "orbit"
+    assert (cam.yaw, cam.pitch, cam.distance) == approx((0.2, -0.3, 2.5))
+    assert cam.target == approx([4, 0, -1])
+    assert_looks_at_target(cam)
+
+
+def test_r_in_orbit_without_a_focus_uses_the_bounds_then_the_target(camera_world):
+    cam, state = orbiter(target=(7.0, 7.0, 7.0), bounds_low=np.zeros(3), bounds_high=np.array([2.0, 2.0, 2.0]))
+    state.press("R")
+    esper.process(0.0)
+    assert cam.target == approx([1, 1, 1])
+    cam.bounds_low = cam.bounds_high = None
+    cam.target = np.array([7.0, 7.0, 7.0])
+    esper.process(0.0)
+    assert cam.target == approx([7, 7, 7])
+
+
+def test_r_in_follow_centres_the_followed_point(camera_world):
+    cam, state = follower(home_distance=3.0)
+    esper.process(1 / 120)
+    state.press("R")
+    esper.process(1 / 120)
+    state.end_step()
+    assert cam.target == approx([0, 1, 0]) and cam.follow_offset == approx([0, 0, 0])
+    cam.follow_point = np.array([1.0, 1.0, 1.0])
+    esper.process(1 / 120)
+    assert cam.target == approx([1, 1, 1]) and cam.distance == 3.0
+
+
+def test_f_frames_in_orbit_and_follow(camera_world):
+    low, high = np.array([-30.0, 0.0, -20.0]), np.array([30.0, 180.0, 20.0])
+    fly = Camera()
+    cm.frame_bounds(fly, low, high)
+    for mode in ("orbit", "follow"):
+        cam, state = orbiter(mode, target=(500.0, 0.0, 0.0), yaw=2.0, bounds_low=low, bounds_high=high)
+        cam.follow_point = np.array([3.0, 3.0, 3.0])
+        state.press("F")
+        esper.process(1 / 120)
+        assert cam.mode == mode
+        assert cam.target == approx([0, 90, 0]) and cam.distance == pytest.approx(cam.home_distance)
+        assert cm.eye(cam) == pytest.approx(fly.position, abs=1e-9)
+        assert cm.view_matrix(cam) == pytest.approx(cm.view_matrix(fly), abs=1e-9)
+        assert_in_view(cam, low, high, 16 / 9, 1280)
+
+
+def test_frame_bounds_sets_the_orbit_state():
+    cam = Camera()
+    cm.frame_bounds(cam, [-1, 0, -1], [1, 2, 1])
+    assert cam.target == approx([0, 1, 0])
+    assert cam.distance == cam.home_distance == pytest.approx(np.linalg.norm(cam.position - [0, 1, 0]))
+
+
+def test_orbit_then_fly_continues_from_the_orbit_eye(camera_world):
+    cam, state = make(pressed=["C"], focus_point=np.array([1.0, 2.0, -3.0]))
+    esper.process(0.0)
+    state.end_step()
+    state.orbit_dx = 100.0
+    esper.process(0.0)
+    state.end_step()
+    orbit_eye = cm.eye(cam).copy()
+    state.press("C")
+    state.press("C")
+    esper.process(0.0)
+    assert cam.mode == "fly" and cam.position == pytest.approx(orbit_eye, abs=1e-9)
+
+
 # --- the module -------------------------------------------------------------
 
 def test_priority_runs_before_animation_and_hierarchy():
