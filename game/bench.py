@@ -21,6 +21,8 @@ import subprocess
 import sys
 import time
 
+import numpy as np
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_FILE = os.path.join(ROOT, "assets", "models", "01_01.bvh")
 
@@ -86,7 +88,7 @@ def _timed_frames(step, frames: int) -> float:
 
 def _world_update(model, characters: int, reference: bool, frames: int) -> float:
     from game.world import World
-    world = World(reference=reference)
+    world = World(reference=reference, dtype=np.float32)
     try:
         duration = model.clips[0].duration
         for k in range(characters):

@@ -23,6 +23,10 @@ from game.model import KINDS, Model, TrackSet, key_ranges
 # A track is "even" when every key is within this fraction of a step of its
 # grid position: then the arithmetic index is off by at most one.
 _EVEN_TOLERANCE = 0.25
+# A track is "uniform" when every key is this close (in steps) to its grid
+# position: then the compiled sampler needs no key times.
+_UNIFORM_TOLERANCE = 1e-6
+UNIFORM, EVEN, UNEVEN = 0, 1, 2        # AnimatedTracks.mode
 
 
 @dataclass
@@ -41,6 +45,8 @@ class AnimatedTracks:
     shifted: np.ndarray | None = None   # times + track * stride, for searchsorted
     stride: float = 0.0
     pairs: tuple | None = None          # rotation only: slerp terms of (k, k+1)
+    packed: np.ndarray | None = None    # (K, 4 or 8) float32 records: what the kernels read
+    mode: np.ndarray | None = None      # (a,) int8 UNIFORM / EVEN / UNEVEN
 
     @classmethod
     def from_tracks(cls, tracks: TrackSet) -> "AnimatedTracks":
@@ -56,7 +62,27 @@ class AnimatedTracks:
         out._find_uneven(counts[keep])
         if tracks.values.shape[1] == 4:
             out.pairs = _slerp_pairs(tracks.values)
+        out._pack()
         return out
+
+    def _pack(self) -> None:
+        """The float32 key records the kernels read, stored once per clip.
+
+        Vectors: x, y, z, 0 (16 bytes) or the scale alone.  Rotations
+        (32 bytes): w, x, y, z, then the pair (k, k+1)'s angle (0 below
+        ``vqs.NLERP_ANGLE``: lerp weights) and sign.
+        """
+        width = self.values.shape[1]
+        if width == 4:
+            theta, _, sign = self.pairs
+            packed = np.zeros((len(self.values), 8), np.float32)
+            packed[:, :4] = self.values
+            packed[:, 4] = np.where(theta < vqs.NLERP_ANGLE, 0.0, theta)
+            packed[:, 5] = sign
+        else:
+            packed = np.zeros((len(self.values), 4 if width == 3 else width), np.float32)
+            packed[:, :width] = self.values
+        self.packed = packed
 
     def slerp(self, i: np.ndarray, j: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Shortest-path slerp between keys i and j = i + 1 with the
@@ -69,6 +95,7 @@ class AnimatedTracks:
         return out
 
     def _find_uneven(self, counts: np.ndarray) -> None:
+        self.mode = np.full(len(counts), UNIFORM, np.int8)
         if len(counts) == 0:
             return
         track = np.repeat(np.arange(len(counts)), counts)
@@ -79,7 +106,12 @@ class AnimatedTracks:
             keys = key_ranges(self.start, counts)
             key_times = self.times[keys]
         grid = (key_times - np.repeat(self.first, counts)) * np.repeat(self.inv_step, counts)
-        off = np.abs(grid - (keys - np.repeat(self.start, counts))) > _EVEN_TOLERANCE
+        deviation = np.abs(grid - (keys - np.repeat(self.start, counts)))
+        track_deviation = np.zeros(len(counts))
+        np.maximum.at(track_deviation, track, deviation)
+        self.mode[track_deviation > _UNIFORM_TOLERANCE] = EVEN
+        self.mode[track_deviation > _EVEN_TOLERANCE] = UNEVEN
+        off = deviation > _EVEN_TOLERANCE
         if not off.any():
             return
         self.uneven = np.bincount(track[off], minlength=len(counts)) > 0
@@ -152,6 +184,8 @@ class ClipLibrary:
         rest = (skeleton.rest_translation, skeleton.rest_rotation, skeleton.rest_scale[:, None])
         self.constant = []   # per clip: (t (J,3), q (J,4), s (J,))
         self.animated = []   # per clip: [AnimatedTracks] * 3
+        self.constant_joints = []   # per clip: joints without an animated track, per kind
+        self._constant_cache: dict = {}
         for clip in list(model.clips) + [None]:
             const = [r.copy() for r in rest]
             animated = []
@@ -162,6 +196,8 @@ class ClipLibrary:
                 animated.append(AnimatedTracks.from_tracks(tracks))
             self.constant.append((const[0], const[1], const[2][:, 0]))
             self.animated.append(animated)
+            self.constant_joints.append(tuple(
+                np.setdiff1d(np.arange(self.joint_count), a.joints).astype(np.int32) for a in animated))
         self.frame_seconds = np.array([_frame_seconds(clip, animated) for clip, animated in
                                        zip(list(model.clips) + [None], self.animated)])
         self.static_inexact = self._static_inexact(model)
@@ -180,6 +216,15 @@ class ClipLibrary:
                 mask[clip.animated_joints()] = False
             out.append(np.flatnonzero(mask))
         return out
+
+    def constant_as(self, clip: int, dtype):
+        """The clip's constant (t, q, s) in ``dtype``, contiguous (cached)."""
+        key = (clip, np.dtype(dtype).str)
+        cached = self._constant_cache.get(key)
+        if cached is None:
+            cached = self._constant_cache[key] = tuple(
+                np.ascontiguousarray(a, dtype=dtype) for a in self.constant[clip])
+        return cached
 
     def fill_constant(self, clip: int, t: np.ndarray, q: np.ndarray, s: np.ndarray):
         """Write the clip's constant values into every row; return its

@@ -39,6 +39,9 @@ class CharacterGroup:
     hierarchy system.  ``placement (n, 4, 4)`` puts each character in the
     world (identity by default).  Each attribute is a view of the first
     ``count`` rows of a buffer that grows by doubling; write into it in place.
+    The pose arrays are ``dtype`` (float32 in the viewer and the crowd
+    benchmark: half the memory traffic; float64 for exports and tests);
+    playback times stay float64 so long sessions do not drift.
     """
 
     _FIELDS = {"clip": ((), np.int64), "seconds": ((), np.float64), "speed": ((), np.float64),
@@ -48,15 +51,16 @@ class CharacterGroup:
                "anchor_speed": ((), np.float64), "anchor_clip": ((), np.int64),
                "anchor_loop": ((), bool)}
 
-    def __init__(self, model: Model, library: ClipLibrary):
+    def __init__(self, model: Model, library: ClipLibrary, dtype=np.float64):
         self.model = model
+        self.dtype = np.dtype(dtype)
         self.library = library
         self.joint_count = j = model.skeleton.count
         self.count = 0
         self.slots: list[CharacterSlot] = []
         self._shapes = {name: (shape, dtype) for name, (shape, dtype) in self._FIELDS.items()}
-        self._shapes.update({"local_t": ((j, 3), np.float64), "local_q": ((j, 4), np.float64),
-                             "local_s": ((j,), np.float64), "world": ((j, 4, 4), np.float64)})
+        self._shapes.update({"local_t": ((j, 3), dtype), "local_q": ((j, 4), dtype),
+                             "local_s": ((j,), dtype), "world": ((j, 4, 4), dtype)})
         self._buffers = {name: np.zeros((0,) + shape, dtype) for name, (shape, dtype) in self._shapes.items()}
 
     def __getattr__(self, name):
@@ -71,7 +75,7 @@ class CharacterGroup:
             return
         capacity = max(rows, 2 * capacity, 4)
         for name, (shape, dtype) in self._shapes.items():
-            grown = np.full((capacity,) + shape, np.nan) if dtype == np.float64 else \
+            grown = np.full((capacity,) + shape, np.nan, dtype) if np.dtype(dtype).kind == "f" else \
                 np.zeros((capacity,) + shape, dtype)
             grown[:self.count] = self._buffers[name][:self.count]
             self._buffers[name] = grown
@@ -108,15 +112,17 @@ class CharacterGroup:
 
 
 class PoseStore:
-    """The character groups of one world, one per model, each with its library."""
+    """The character groups of one world, one per model, each with its library;
+    poses in ``dtype`` (see :class:`CharacterGroup`)."""
 
-    def __init__(self):
+    def __init__(self, dtype=np.float64):
+        self.dtype = np.dtype(dtype)
         self.groups: dict[int, CharacterGroup] = {}
 
     def group_for(self, model: Model) -> CharacterGroup:
         key = id(model)
         if key not in self.groups:
-            self.groups[key] = CharacterGroup(model, ClipLibrary.for_model(model))
+            self.groups[key] = CharacterGroup(model, ClipLibrary.for_model(model), self.dtype)
         return self.groups[key]
 
     def __iter__(self):

@@ -73,7 +73,7 @@ class Viewer:
         self.path = path
         self.crowd_size = max(1, int(crowd))
         self.crowd: list[int] = []           # characters beyond the first
-        self.world = World()
+        self.world = World(dtype=np.float32)   # float32 poses: half the memory traffic
         self.input = InputState()
         self.overlays = Overlays()
         self.camera = Camera()

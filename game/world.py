@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 
 import esper
+import numpy as np
 
 from components.hierarchy import Joint, Parent
 from components.keyframes import Keyframes
@@ -24,10 +25,11 @@ _names = itertools.count()
 class World:
     """An esper world with the animation and hierarchy systems."""
 
-    def __init__(self, name: str | None = None, reference: bool = False):
-        """``reference=True`` runs the plain numpy systems instead of the kernels."""
+    def __init__(self, name: str | None = None, reference: bool = False, dtype=np.float64):
+        """``reference=True`` runs the plain numpy systems instead of the kernels;
+        ``dtype`` is the pose precision (the viewer uses float32)."""
         self.name = name or f"world-{next(_names)}"
-        self.store = PoseStore()
+        self.store = PoseStore(dtype)
         self.reference = reference
         self.systems: list[tuple[int, object]] = []
         self.activate()

@@ -66,7 +66,7 @@ def sample(group: CharacterGroup, reference: bool = False, rows: slice = slice(N
         return
     for c in np.flatnonzero(np.bincount(clip)):     # one pass per clip in use, not per joint
         picked = np.flatnonzero(clip == c)
-        t, q, s = (np.empty((len(picked),) + a.shape[1:]) for a in (local_t, local_q, local_s))
+        t, q, s = (np.empty((len(picked),) + a.shape[1:], a.dtype) for a in (local_t, local_q, local_s))
         sample_into(int(c), seconds[picked], t, q, s)
         local_t[picked], local_q[picked], local_s[picked] = t, q, s
 

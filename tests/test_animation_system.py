@@ -65,10 +65,11 @@ TABLE = [
 def test_sampling_table(reference):
     times = [row[0] for row in TABLE]
     t, q, s = sample(reference, times)
+    rotation_tol = 1e-12 if reference else 1e-7      # the kernels read float32 keys
     for k, (_, x, angle, scale) in enumerate(TABLE):
         assert t[k, 0] == pytest.approx([x, 0, 0], abs=1e-12)
         expected = builders.axis_angle([0, 0, 1], angle)
-        assert min(np.abs(q[k, 1] - expected).max(), np.abs(q[k, 1] + expected).max()) < 1e-12
+        assert min(np.abs(q[k, 1] - expected).max(), np.abs(q[k, 1] + expected).max()) < rotation_tol
         assert s[k, 2] == pytest.approx(scale, abs=1e-12)
         # untouched joints hold their rest values
         assert t[k, 2] == pytest.approx([0, 1, 0]) and t[k, 3] == pytest.approx([0, 0, 1])

@@ -125,12 +125,12 @@ def pose(model, clip, seconds, cross_check=True):
         out.append((t, q, s))
     if cross_check:
         for a, b in zip(*out):
-            assert np.allclose(a, b, atol=1e-12)
+            assert np.allclose(a, b, atol=1e-7)       # the kernels read float32 keys
     return out[0] if cross_check else out
 
 
 def same_angle(q, expected):
-    return min(np.abs(q - expected).max(), np.abs(q + expected).max()) < 1e-12
+    return min(np.abs(q - expected).max(), np.abs(q + expected).max()) < 1e-7   # float32 keys
 
 
 # --- clean data ------------------------------------------------------------

@@ -179,7 +179,8 @@ def test_crowd_grid_phases_and_keys():
         finally:
             single.close()
         v.world.activate()
-        assert np.allclose(group.world[k], alone, atol=1e-9)
+        assert group.world.dtype == np.float32       # the viewer's poses: float32
+        assert np.allclose(group.world[k], alone, atol=1e-5 * np.abs(alone[:, :3, 3]).max())
         v.input.press("PERIOD")
         v.tick(1 / 60)
         assert group.count == 17 and "characters 17" in v.hud_text()

@@ -1,4 +1,6 @@
 """Entities and components: spawning, despawning, components as live views."""
+import os
+
 import esper
 import numpy as np
 import pytest
@@ -104,3 +106,56 @@ def test_model_without_clips_shows_rest_pose(world):
     assert playback.rest and playback.seconds == 0.0
     tip = joints_of(character)[1]
     assert esper.component_for_entity(tip, WorldTransform).translation == pytest.approx([0, 3, 0])
+
+
+def _placed(offset):
+    placement = np.eye(4)
+    placement[:3, 3] = offset
+    return placement
+
+
+def _alone(model, clip, seconds, placement, dtype):
+    """World matrices of one character of ``model`` at ``seconds`` in a fresh world."""
+    from game.world import World
+    single = World(dtype=dtype)
+    try:
+        single.spawn(model, clip, seconds=seconds, speed=0.0, placement=placement)
+        single.step(0.0)
+        return next(iter(single.store)).world[0].copy()
+    finally:
+        single.close()
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_a_crowd_spawned_and_removed_at_random_keeps_every_pose(dtype):
+    """Real CMU clip, characters at their own times and speeds, spawned and
+    removed at random while playing: each has exactly the pose one character
+    alone has at its time (float32: within float32 rounding of the model size)."""
+    from game.loader import load_model
+    from game.world import World
+    model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
+    duration = model.clips[0].duration
+    rng = np.random.default_rng(11)
+    world = World(dtype=dtype)
+    try:
+        slots = {}
+        for step in range(40):
+            for _ in range(int(rng.integers(0, 12))):
+                entity = world.spawn(model, seconds=float(rng.uniform(0, duration)),
+                                     speed=float(rng.uniform(-1.5, 2.0)),
+                                     placement=_placed(rng.uniform(-300, 300, 3)))
+                slots[entity] = esper.component_for_entity(entity, Character).slot
+            for entity in list(slots)[: int(rng.integers(0, 6))] if step % 3 else []:
+                world.despawn(entity)
+                del slots[entity]
+            world.step(1 / 120)
+        group = next(iter(world.store))
+        assert group.count == len(slots) > 20
+        size = np.abs(group.world[:, :, :3, 3]).max()
+        for entity, slot in list(slots.items())[::3]:
+            alone = _alone(model, int(group.clip[slot.row]), float(group.seconds[slot.row]),
+                           group.placement[slot.row], np.float64)
+            tolerance = 1e-5 * size if dtype == np.float32 else 1e-9
+            assert np.abs(group.world[slot.row] - alone).max() < tolerance, entity
+    finally:
+        world.close()
