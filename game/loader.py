@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game import assimp_abi, vqs
+from game import assimp_abi, model_cache, vqs
 from game.errors import ModelError
 from game.sanitize import sanitize_model
 from game.model import FBX_HELPER_MARK, Clip, Material, Mesh, Model, Skeleton, TrackSet
@@ -39,12 +39,16 @@ class _Nodes:
 
 
 def load_model(path: str) -> Model:
-    """Load ``path`` safely: in the import worker process (crash, time and
-    memory limits; see game/import_worker.py).  Raises :class:`ModelError`
-    naming the file on any problem."""
+    """Load ``path`` safely: from the model cache when this content was
+    imported before (game/model_cache.py), else in the import worker process
+    (crash, time and memory limits; see game/import_worker.py), then cached.
+    Raises :class:`ModelError` naming the file on any problem (never cached)."""
     check_readable(path)
     from game import import_worker
-    model = import_worker.load(path)
+    model, pending = model_cache.lookup(path)
+    if model is None:
+        model = import_worker.load(path)
+        model_cache.store(pending, model)
     model.source = os.path.basename(path) or path
     return model
 

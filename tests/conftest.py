@@ -33,3 +33,21 @@ def reference_world():
     w = World(reference=True)
     yield w
     w.close()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _model_cache_in_a_temporary_folder(tmp_path_factory):
+    """The model cache (game/model_cache.py) of every test and of every
+    process a test starts lives in a per-session temporary folder, never in
+    the user's own cache."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("VIEWER_CACHE_DIR", str(tmp_path_factory.mktemp("model-cache")))
+        yield
+
+
+@pytest.fixture(autouse=True)
+def _no_model_cache_where_imports_are_counted(request, monkeypatch):
+    """test_long_session counts the imports and shared-memory mappings of
+    repeated loads of one file through the worker: no cache there."""
+    if request.module.__name__.endswith("test_long_session"):
+        monkeypatch.setenv("VIEWER_NO_CACHE", "1")
