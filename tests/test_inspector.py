@@ -273,3 +273,20 @@ def test_hidden_helpers_are_folded_into_the_visible_joint(pivots):
     expected = {k: sum(t.count for j in helpers + [hand] if (t := pivots.clips[0].tracks(k).track(j)))
                 for k in ("translation", "rotation", "scale")}
     assert info.keys == expected and info.keys["rotation"] == 3
+
+
+def test_float32_poses_as_in_the_viewer(mocap):
+    from systems import animation, hierarchy
+    library = ClipLibrary.for_model(mocap)
+    joint = mocap.skeleton.names.index("LeftForeArm")
+    exact = inspector.inspect_character(posed(mocap, 0, 1.0), 0, joint)
+    group = CharacterGroup(mocap, library, np.float32)
+    group.add(0, 1.0, playing=False, loop=False)
+    animation.sample(group)
+    hierarchy.propagate(group)
+    info = inspector.inspect_character(group, 0, joint)
+    assert info.world_t.dtype == np.float64 and info.local_q.dtype == np.float64
+    assert np.allclose(info.world_t, exact.world_t, rtol=1e-5, atol=1e-4 * 40)
+    assert np.allclose(np.abs(info.world_q @ exact.world_q), 1.0, atol=1e-5)
+    assert np.allclose(info.local_euler, exact.local_euler, atol=1e-2)
+    assert len(info.panel_lines()) == len(exact.panel_lines())
