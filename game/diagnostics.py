@@ -100,42 +100,46 @@ class FlipTable:
         return np.unique(self.joints[np.abs(self.times - seconds) <= within])
 
 
-def pair_angles(values: np.ndarray):
-    """Dot products and shortest-path rotation angles in degrees (0..180)
-    of consecutive quaternions ``values (K, 4)`` (w, x, y, z) -> (K-1,) each.
-
-    The angle is ``2 acos(|dot|)``, computed as ``4 atan2(|a - b|, |a + b|)``
-    with ``b`` on ``a``'s side of the sphere and both renormalised: accurate
-    near 0 (where acos of a dot product that is 1 +- 1e-16 is not), also for
-    keys stored as float32.
-    """
-    q = np.asarray(values, np.float64)
-    q = q / np.sqrt(np.einsum("ki,ki->k", q, q))[:, None]
-    a, b = q[:-1], q[1:]
-    dots = np.einsum("ki,ki->k", a, b)
-    b = b * np.where(dots < 0, -1.0, 1.0)[:, None]
+def rotation_degrees(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Shortest-path rotation angles in degrees (0..180) between quaternions
+    ``a`` and ``b`` ``(n, 4)`` (w, x, y, z): ``2 acos(|dot|)``, computed as
+    ``4 atan2(|a - b|, |a + b|)`` with ``b`` on ``a``'s side of the sphere and
+    both renormalised, which stays accurate near 0 (where acos of a dot
+    product of 1 +- 1e-16 does not), also for keys stored as float32."""
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    a = a / np.sqrt(np.einsum("ki,ki->k", a, a))[:, None]
+    b = b / np.sqrt(np.einsum("ki,ki->k", b, b))[:, None]
+    b = b * np.where(np.einsum("ki,ki->k", a, b) < 0, -1.0, 1.0)[:, None]
     chord, across = np.linalg.norm(a - b, axis=1), np.linalg.norm(a + b, axis=1)
-    return dots, np.degrees(4.0 * np.arctan2(chord, across))
+    return np.degrees(4.0 * np.arctan2(chord, across))
 
 
 def _flagged_pairs(tracks, jump_degrees: float):
     """Pairs ``(k, k + 1)`` of packed keys within one track that are sign
-    flips (code 1) or jumps (code 0): (first key k, code, degrees of every pair)."""
+    flips (code 1) or jumps (code 0): (first keys k, codes, degrees, track of
+    every key).  Only the flagged pairs get the accurate angle; the jump test
+    is ``|cos(angle / 2)| < cos(jump_degrees / 2)`` on all pairs."""
+    q = np.asarray(tracks.values, np.float64)
     counts = tracks.counts()
     track_of_key = np.repeat(np.arange(len(counts)), counts)
     inside = track_of_key[:-1] == track_of_key[1:]
-    dots, degrees = pair_angles(tracks.values)
+    squared = np.einsum("ki,ki->k", q, q)
+    dots = np.einsum("ki,ki->k", q[:-1], q[1:])
+    cos_half = np.abs(dots) / np.sqrt(squared[:-1] * squared[1:])
     sign = np.flatnonzero((dots < 0) & inside)
-    jump = np.flatnonzero((degrees > jump_degrees) & inside)
+    jump = np.flatnonzero((cos_half < np.cos(np.radians(jump_degrees) / 2)) & inside)
     code = np.repeat(np.array([1, 0], np.int64), [len(sign), len(jump)])
-    return np.concatenate([sign, jump]), code, degrees, track_of_key
+    pairs = np.concatenate([sign, jump])
+    return pairs, code, rotation_degrees(q[pairs], q[pairs + 1]), track_of_key
 
 
 def rotation_flips(clip: Clip, jump_degrees: float = JUMP_DEGREES) -> FlipTable:
     """Sign flips and jumps over ``jump_degrees`` (strictly greater) between
     consecutive rotation keys of every joint of ``clip``; pairs are never
-    formed across two tracks.  One vectorised pass over the packed keys:
-    about 35 ms for 2 minutes at 120 Hz with 100 joints (1.4 million keys)."""
+    formed across two tracks.  Vectorised over all packed keys (a 2-minute
+    120 Hz clip with 100 joints is 1.4 million keys); only flagged pairs get
+    the accurate angle."""
     tracks = clip.rotation
     if len(tracks.times) < 2:
         return FlipTable.empty(jump_degrees)
@@ -144,11 +148,11 @@ def rotation_flips(clip: Clip, jump_degrees: float = JUMP_DEGREES) -> FlipTable:
     track = track_of_key[later]
     rank = np.argsort(np.argsort(tracks.joints, kind="stable"))    # track -> place in joint order
     order = np.argsort((rank[track] * len(tracks.times) + later) * 2 + code)   # jump before sign
-    pairs, later, track = pairs[order], later[order], track[order]
+    later, track = later[order], track[order]
     return FlipTable(tracks.joints[track].astype(np.int64),
                      (later - tracks.offsets[track]).astype(np.int64),
                      tracks.times[later].astype(np.float64),
-                     np.array(["jump", "sign"], dtype="<U4")[code[order]], degrees[pairs],
+                     np.array(["jump", "sign"], dtype="<U4")[code[order]], degrees[order],
                      jump_degrees)
 
 
