@@ -47,6 +47,7 @@ class AnimatedTracks:
     pairs: tuple | None = None          # rotation only: slerp terms of (k, k+1)
     packed: np.ndarray | None = None    # (K, 4 or 8) float32 records: what the kernels read
     mode: np.ndarray | None = None      # (a,) int8 UNIFORM / EVEN / UNEVEN
+    frames: np.ndarray | None = None    # (F, record, a) float32 when every track shares one uniform grid
 
     @classmethod
     def from_tracks(cls, tracks: TrackSet) -> "AnimatedTracks":
@@ -66,23 +67,48 @@ class AnimatedTracks:
         return out
 
     def _pack(self) -> None:
-        """The float32 key records the kernels read, stored once per clip.
+        """The float32 key records the kernels read, stored once per clip:
+        ``frames`` when the tracks are aligned, else ``packed``.
 
         Vectors: x, y, z, 0 (16 bytes) or the scale alone.  Rotations
         (32 bytes): w, x, y, z, then the pair (k, k+1)'s angle (0 below
-        ``vqs.NLERP_ANGLE``: lerp weights) and sign.
+        ``vqs.NLERP_ANGLE``: lerp weights) and sign, then padding.
         """
         width = self.values.shape[1]
+        records = self._records(width)
+        if self._aligned():
+            count = int(self.hi[0] - self.start[0] + 2)
+            rows = self.start[None, :] + np.arange(count)[:, None]          # (F, a)
+            used = 6 if width == 4 else width
+            self.frames = np.ascontiguousarray(records[rows][:, :, :used].transpose(0, 2, 1))
+        else:
+            self.packed = records
+
+    def _aligned(self) -> bool:
+        """Every track uniform on the same key times (BVH, baked FBX): then
+        the kernels read frame-major records, all tracks of one key time
+        side by side (contiguous, vectorisable)."""
+        if len(self.joints) == 0 or np.any(self.mode != UNIFORM):
+            return False
+        counts = self.hi - self.start + 2
+        if np.any(counts != counts[0]) or np.any(self.first != self.first[0]) \
+                or np.any(self.last != self.last[0]):
+            return False
+        grid = self.times[self.start[None, :] + np.arange(counts[0])[:, None]]
+        return bool(np.all(grid == grid[:, :1]))
+
+    def _records(self, width: int) -> np.ndarray:
+        """Per key, float32: the value, and for rotations the pair's angle and sign."""
         if width == 4:
             theta, _, sign = self.pairs
             packed = np.zeros((len(self.values), 8), np.float32)
             packed[:, :4] = self.values
             packed[:, 4] = np.where(theta < vqs.NLERP_ANGLE, 0.0, theta)
             packed[:, 5] = sign
-        else:
-            packed = np.zeros((len(self.values), 4 if width == 3 else width), np.float32)
-            packed[:, :width] = self.values
-        self.packed = packed
+            return packed
+        packed = np.zeros((len(self.values), 4 if width == 3 else width), np.float32)
+        packed[:, :width] = self.values
+        return packed
 
     def slerp(self, i: np.ndarray, j: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Shortest-path slerp between keys i and j = i + 1 with the
@@ -196,8 +222,7 @@ class ClipLibrary:
                 animated.append(AnimatedTracks.from_tracks(tracks))
             self.constant.append((const[0], const[1], const[2][:, 0]))
             self.animated.append(animated)
-            self.constant_joints.append(tuple(
-                np.setdiff1d(np.arange(self.joint_count), a.joints).astype(np.int32) for a in animated))
+            self.constant_joints.append(tuple(_other_joints(self.joint_count, a.joints) for a in animated))
         self.frame_seconds = np.array([_frame_seconds(clip, animated) for clip, animated in
                                        zip(list(model.clips) + [None], self.animated)])
         self.static_inexact = self._static_inexact(model)
@@ -262,6 +287,13 @@ class ClipLibrary:
         t, q, s = np.empty((n, count, 3)), np.empty((n, count, 4)), np.empty((n, count))
         self.sample_into(clip, np.asarray(seconds, dtype=np.float64), t, q, s)
         return t, q, s
+
+
+def _other_joints(count: int, joints: np.ndarray) -> np.ndarray:
+    """int32 indices in [0, count) not in ``joints``."""
+    mask = np.ones(count, bool)
+    mask[joints] = False
+    return np.flatnonzero(mask).astype(np.int32)
 
 
 def _frame_seconds(clip, animated: list[AnimatedTracks]) -> float:

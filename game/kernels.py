@@ -116,6 +116,69 @@ def sample_rotations(seconds, joints, first, last, inv_step, start, hi, mode, ti
                 _slerp_into(flat, c * count + j, packed, i, u_typed[0], coef)
 
 
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def sample_rotations_aligned(seconds, joints, first, last, inv_step, top, frames, out):
+    """``sample_rotations`` for tracks on one shared uniform grid.
+
+    ``frames (F, 6, a)``: per key time, the w, x, y, z, pair angle and sign
+    of every track side by side.  Per character the key pair and fraction
+    are found once; the inner loop over tracks reads contiguous rows (it
+    vectorises); results go through a small buffer into ``out (n, J, 4)``.
+    """
+    n, count, tracks = seconds.shape[0], out.shape[1], joints.shape[0]
+    flat = out.reshape(n * count, 4)
+    coef = np.empty(8, out.dtype)
+    coef[0], coef[1], coef[2], coef[3] = 1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0
+    coef[4], coef[5], coef[6], coef[7] = 1.0 / 362880.0, -1.0 / 39916800.0, 0.0, 0.0
+    one, c1, c2, c3, c4, c5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
+    buffer = np.empty((4, tracks), out.dtype)
+    u_typed = np.empty(1, out.dtype)
+    for c in range(n):
+        x = (min(max(seconds[c], first), last) - first) * inv_step
+        step = min(int(x), top)
+        u_typed[0] = min(max(x - step, 0.0), 1.0)
+        v = u_typed[0]
+        rv = one - v
+        fa, fb = frames[step], frames[step + 1]
+        for k in range(tracks):
+            theta = fa[4, k]
+            a, b = rv * theta, v * theta
+            a2, b2 = a * a, b * b
+            w0 = rv * (one + a2 * (c1 + a2 * (c2 + a2 * (c3 + a2 * (c4 + a2 * c5)))))
+            w1 = v * (one + b2 * (c1 + b2 * (c2 + b2 * (c3 + b2 * (c4 + b2 * c5))))) * fa[5, k]
+            q0 = w0 * fa[0, k] + w1 * fb[0, k]
+            q1 = w0 * fa[1, k] + w1 * fb[1, k]
+            q2 = w0 * fa[2, k] + w1 * fb[2, k]
+            q3 = w0 * fa[3, k] + w1 * fb[3, k]
+            norm = one / np.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+            buffer[0, k] = q0 * norm
+            buffer[1, k] = q1 * norm
+            buffer[2, k] = q2 * norm
+            buffer[3, k] = q3 * norm
+        for k in range(tracks):
+            row = c * count + joints[k]
+            for d in range(4):
+                flat[row, d] = buffer[d, k]
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def sample_vectors_aligned(seconds, width, joints, first, last, inv_step, top, frames, out):
+    """``sample_vectors`` for tracks on one shared uniform grid (``frames (F, width, a)``)."""
+    n, count, tracks = seconds.shape[0], out.shape[1], joints.shape[0]
+    flat = out.reshape(n * count, width)
+    u_typed = np.empty(1, out.dtype)
+    for c in range(n):
+        x = (min(max(seconds[c], first), last) - first) * inv_step
+        step = min(int(x), top)
+        u_typed[0] = min(max(x - step, 0.0), 1.0)
+        v = u_typed[0]
+        fa, fb = frames[step], frames[step + 1]
+        for k in range(tracks):
+            row = c * count + joints[k]
+            for d in range(width):
+                flat[row, d] = fa[d, k] + (fb[d, k] - fa[d, k]) * v
+
+
 @njit(cache=True, inline="always")
 def _slerp_into(flat, row, packed, i, v, coef):
     """flat[row] = slerp of key records i, i + 1 at fraction v (see sample_rotations)."""
@@ -168,11 +231,25 @@ def sample_into(library, clip: int, seconds, t, q, s) -> None:
     if len(joints_s):
         s[...] = const_s
     if len(tracks_t.joints):
-        sample_vectors(seconds, 3, *_track_args(tracks_t), t)
+        if tracks_t.frames is not None:
+            sample_vectors_aligned(seconds, 3, *_aligned_args(tracks_t), t)
+        else:
+            sample_vectors(seconds, 3, *_track_args(tracks_t), t)
     if len(tracks_q.joints):
-        sample_rotations(seconds, *_track_args(tracks_q), q)
+        if tracks_q.frames is not None:
+            sample_rotations_aligned(seconds, *_aligned_args(tracks_q), q)
+        else:
+            sample_rotations(seconds, *_track_args(tracks_q), q)
     if len(tracks_s.joints):
-        sample_vectors(seconds, 1, *_track_args(tracks_s), s[..., None])
+        if tracks_s.frames is not None:
+            sample_vectors_aligned(seconds, 1, *_aligned_args(tracks_s), s[..., None])
+        else:
+            sample_vectors(seconds, 1, *_track_args(tracks_s), s[..., None])
+
+
+def _aligned_args(tracks: AnimatedTracks):
+    return (tracks.joints, float(tracks.first[0]), float(tracks.last[0]), float(tracks.inv_step[0]),
+            int(tracks.hi[0] - tracks.start[0]), tracks.frames)
 
 
 def _track_args(tracks: AnimatedTracks):
@@ -244,3 +321,33 @@ def _affine_mul(a, b, out):
         for col in range(4):
             out[r, col] = a[r, 0] * b[0, col] + a[r, 1] * b[1, col] + a[r, 2] * b[2, col]
         out[r, 3] += a[r, 3]
+
+
+@njit(cache=True)
+def advance(durations, dt, rebase_all, clip, seconds, speed, playing, loop, origin, ticks,
+            written, anchor_speed, anchor_clip, anchor_loop):
+    """Compiled twin of ``systems.animation.advance`` 's numpy path (same contract,
+    row by row): re-anchor changed or paused rows, count one step for
+    playing ones, wrap (loop) or clamp into the clip."""
+    for c in range(seconds.shape[0]):
+        duration = durations[clip[c]]
+        if (rebase_all or seconds[c] != written[c] or speed[c] != anchor_speed[c]
+                or clip[c] != anchor_clip[c] or loop[c] != anchor_loop[c] or not playing[c]):
+            origin[c] = seconds[c]
+            ticks[c] = 0
+            anchor_speed[c] = speed[c]
+            anchor_clip[c] = clip[c]
+            anchor_loop[c] = loop[c]
+        if playing[c]:
+            ticks[c] += 1
+        t = origin[c] + ticks[c] * (dt * speed[c])
+        if loop[c] and playing[c] and duration > 0:
+            t = np.fmod(t, duration)           # as numpy's mod: fmod, then into [0, d)
+            if t < 0.0:
+                t += duration
+            if t >= duration:                  # a tiny negative wraps to exactly d
+                t = 0.0
+        else:
+            t = min(max(t, 0.0), duration)
+        seconds[c] = t
+        written[c] = t

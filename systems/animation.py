@@ -13,7 +13,7 @@ from game.pose_store import CharacterGroup, PoseStore
 PRIORITY = 20   # esper runs higher priorities first: animation before hierarchy
 
 
-def advance(group: CharacterGroup, dt: float) -> None:
+def advance(group: CharacterGroup, dt: float, reference: bool = False) -> None:
     """Move ``seconds`` by ``dt * speed`` for playing characters.
 
     Playing in loop mode wraps into [0, duration) (exactly ``duration``
@@ -26,13 +26,22 @@ def advance(group: CharacterGroup, dt: float) -> None:
     current time when anything but this function changed it since the last
     step (seconds, speed, clip, loop mode: keys, spawn) or it is paused, and
     every row when ``dt`` changes.
+
+    The compiled kernel does this row by row; ``reference=True`` runs the
+    numpy version (same results, tests).
     """
+    rebase_all = group.__dict__.get("anchor_dt") != dt
+    group.__dict__["anchor_dt"] = dt
+    if not reference:
+        kernels.advance(group.library.durations, dt, rebase_all, group.clip, group.seconds,
+                        group.speed, group.playing, group.loop, group.origin, group.ticks,
+                        group.written, group.anchor_speed, group.anchor_clip, group.anchor_loop)
+        return
     duration = group.library.durations[group.clip]
     playing = group.playing
     rebase = ((group.seconds != group.written) | (group.speed != group.anchor_speed)
               | (group.clip != group.anchor_clip) | (group.loop != group.anchor_loop) | ~playing)
-    if group.__dict__.get("anchor_dt") != dt:
-        group.__dict__["anchor_dt"] = dt
+    if rebase_all:
         rebase[:] = True
     if rebase.any():
         group.origin[rebase] = group.seconds[rebase]
@@ -81,5 +90,5 @@ class AnimationSystem(esper.Processor):
     def process(self, dt: float) -> None:
         for group in self.store:
             if group.count:
-                advance(group, dt)
+                advance(group, dt, self.reference)
                 sample(group, self.reference)

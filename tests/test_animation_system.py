@@ -195,3 +195,57 @@ def test_numpy_and_kernel_agree_on_a_real_file_with_uneven_tracks(models):
         outputs.append((t, q, s))
     for a, b in zip(*outputs):
         assert np.allclose(a, b, atol=1e-12)
+
+
+def test_compiled_advance_matches_the_numpy_advance():
+    """Random speeds (incl. negative and zero), loop and clamp, pauses, seeks
+    and clip switches: the kernel's clock is the numpy clock, step for step."""
+    from game.pose_store import CharacterGroup
+    model = make_model()
+    library = ClipLibrary(model)
+    rng = np.random.default_rng(5)
+    groups = [CharacterGroup(model, library) for _ in range(2)]
+    for k in range(64):
+        args = dict(clip=int(rng.integers(0, 2)), seconds=float(rng.uniform(0, 2)),
+                    speed=float(rng.choice([-2.0, -0.5, 0.0, 1.0, 1.7])),
+                    playing=bool(rng.random() < 0.8), loop=bool(rng.random() < 0.6))
+        for group in groups:
+            group.add(**args)
+    for step in range(300):
+        dt = 1 / 120 if step < 200 else 1 / 60          # a dt change re-anchors every row
+        if step % 17 == 0:                               # the keys: seek, speed, pause, clip
+            row = int(rng.integers(0, 64))
+            change = {"seconds": float(rng.uniform(0, 2)), "speed": float(rng.uniform(-2, 2)),
+                      "playing": not groups[0].playing[row], "clip": 1 - int(groups[0].clip[row])}
+            name = list(change)[step % 4]
+            for group in groups:
+                getattr(group, name)[row] = change[name]
+        animation.advance(groups[0], dt, reference=False)
+        animation.advance(groups[1], dt, reference=True)
+        assert np.array_equal(groups[0].seconds, groups[1].seconds), step
+    assert np.all((groups[0].seconds >= 0) & (groups[0].seconds <= 2.0))
+
+
+def test_aligned_and_per_track_kernels_agree_on_the_cmu_clip():
+    """01_01.bvh's tracks share one uniform grid, so the frame-major kernels
+    run; the per-track kernels and the numpy sampler give the same poses."""
+    import os
+    from game.loader import load_model
+    model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
+    library = ClipLibrary(model)
+    tracks_t, tracks_q, _ = library.animated[0]
+    assert tracks_q.frames is not None and tracks_q.packed is None
+    seconds = np.linspace(-0.5, model.clips[0].duration + 0.5, 997)
+    shape = (len(seconds), model.skeleton.count)
+    aligned = np.zeros(shape + (4,))
+    kernels.sample_rotations_aligned(seconds, *kernels._aligned_args(tracks_q), aligned)
+    per_track = np.zeros(shape + (4,))
+    args = kernels._track_args(tracks_q)[:-1] + (tracks_q._records(4),)
+    kernels.sample_rotations(seconds, *args, per_track)
+    t, q, s = library.sample(0, seconds)
+    rows = tracks_q.joints
+    assert np.abs(aligned[:, rows] - q[:, rows]).max() < 1e-6
+    assert np.abs(per_track[:, rows] - q[:, rows]).max() < 1e-6
+    moved = np.zeros(shape + (3,))
+    kernels.sample_vectors_aligned(seconds, 3, *kernels._aligned_args(tracks_t), moved)
+    assert np.abs(moved[:, tracks_t.joints] - t[:, tracks_t.joints]).max() < 1e-4 * np.abs(t).max()
