@@ -53,9 +53,13 @@ print(time.perf_counter() - start)
 """
 
 
+_NO_CACHE = {**os.environ, "VIEWER_NO_CACHE": "1"}   # measure the import, not the model cache
+
+
 def _fresh_process_seconds(path: str, mode: str) -> float:
     code = _COLD_LOAD.format(root=ROOT, path=path, mode=mode)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env=_NO_CACHE)
     return float(out.stdout.strip().splitlines()[-1])
 
 
@@ -67,7 +71,7 @@ def bench_load(path: str, runs: int) -> dict:
     for _ in range(runs):
         start = time.perf_counter()
         subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), path, "--info"],
-                       capture_output=True, check=True)
+                       capture_output=True, check=True, env=_NO_CACHE)
         info.append(time.perf_counter() - start)
     return {"file": os.path.basename(path), "runs": runs,
             "assimp_import_ms": 1e3 * statistics.median(bare),
@@ -123,8 +127,9 @@ model = load_model({path!r})
 start = time.perf_counter()
 import game.kernels
 imported = time.perf_counter()
+import numpy as np
 from game.world import World
-world = World()
+world = World(dtype=np.float32)
 world.spawn(model)
 print(imported - start, time.perf_counter() - imported)
 """
@@ -163,13 +168,45 @@ def _print_update(rows: list[dict], joints_per: int) -> None:
 def _bytes_per_character(model) -> int:
     """Bytes of one character's rows in its group (pose, world matrices, playback)."""
     from game.world import World
-    world = World()
+    world = World(dtype=np.float32)
     try:
         world.spawn(model)
         group = next(iter(world.store))
         return int(sum(b[0].nbytes for b in group._buffers.values()))
     finally:
         world.close()
+
+
+def _clip_bytes(model) -> int:
+    """Bytes of the float32 key records the kernels read (all clips, stored once)."""
+    from game.clip_library import ClipLibrary
+    total = 0
+    for kinds in ClipLibrary.for_model(model).animated:
+        for tracks in kinds:
+            for array in (tracks.frames, tracks.packed):
+                total += 0 if array is None else array.nbytes
+    return total
+
+
+def _print_crowd_notes(model, rows: list[dict], path: str) -> None:
+    by_n = {r["characters"]: r for r in rows}
+    animated = len(np.unique(np.concatenate([t.joints for t in model.library.animated[0]])))
+    print(f"joints: every posed joint counts ({model.skeleton.count} = {animated} animated "
+          f"+ {model.skeleton.count - animated} end sites)")
+    if 1000 in by_n:
+        r = by_n[1000]
+        verdict = "met" if r["kernels_mjps"] >= 50 else "NOT met"
+        print(f"target >= 50 M joints/s at N = 1000 on one core: {r['kernels_mjps']:.1f} M/s ({verdict}); "
+              f"ozz-animation (C++) measured 44 M/s on this machine type (FIELD-NOTES)")
+    if 10000 in by_n:
+        r = by_n[10000]
+        verdict = "met" if r["kernels_ms"] <= 16 else "NOT met"
+        print(f"target <= 16 ms for 10000 characters: {r['kernels_ms']:.2f} ms ({verdict})")
+    print(f"memory: clip data stored once, {_clip_bytes(model)} bytes float32; per character "
+          f"{_bytes_per_character(model)} bytes of float32 pose and float64 playback state")
+    imported, first = kernel_startup(path)
+    print(f"numba start-up in a fresh process: import numba + kernels {imported * 1e3:.0f} ms, "
+          f"first posed character {first * 1e3:.0f} ms (compiled code from numba's on-disk cache)")
 
 
 def main(argv=None) -> int:
@@ -199,6 +236,7 @@ def main(argv=None) -> int:
               "through the warm import worker, first file it imports)")
         print(f"  the same, inside this process   {r['load_in_process_ms']:8.1f} ms   (no crash isolation)")
         print(f"  whole process: main.py --info   {r['info_process_ms']:8.1f} ms")
+        print("  (model cache off: VIEWER_NO_CACHE=1; the cached re-open: python -m game.bench_reopen)")
         return 0
     from game.loader import load_model
     model = load_model(args.file)
@@ -216,14 +254,13 @@ def main(argv=None) -> int:
         print(f"command: {command}")
         rows = []
         for n in (1, 10, 100, 1000, 10000):
-            paths = ("kernels", "numpy", "naive") if n <= 100 else ("kernels", "numpy")
+            paths = ("kernels", "numpy", "naive") if n <= 1000 else ("kernels", "numpy")
             row = update_row(model, n, paths, max(5, args.frames // (1 + n // 1000)))
             row.setdefault("naive_ms", float("nan"))
             row.setdefault("naive_mjps", float("nan"))
             rows.append(row)
         _print_update(rows, model.skeleton.count)
-        per = _bytes_per_character(model)
-        print(f"memory: clip data stored once; per character {per} bytes of pose and playback state")
+        _print_crowd_notes(model, rows, args.file)
         return 0
     row = update_row(model, args.characters, ("kernels",), args.frames)
     result = {"characters": args.characters, "joints": row["joints"],
