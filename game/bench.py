@@ -9,7 +9,10 @@ load    cold load of a model (fresh process each run, the import worker
 update  animation + propagation per frame for 1 and 1000 characters: the
         project's kernels, the plain numpy systems, and a naive per-entity
         esper loop.
-crowd   one figure for N characters (``--json`` for one JSON object).
+crowd   one figure for N characters (``--json`` for one JSON object);
+        ``--table``: N = 1 ... 10000 beside the numpy and naive baselines.
+render  frame time of a crowd under this machine's OpenGL, offscreen
+        (see game/bench_render.py), and the count that holds 30 FPS.
 """
 from __future__ import annotations
 
@@ -225,6 +228,11 @@ def main(argv=None) -> int:
     crowd.add_argument("--json", action="store_true")
     crowd.add_argument("--table", action="store_true",
                        help="N = 1, 10, 100, 1000, 10000 beside the numpy and naive baselines")
+    render = sub.add_parser("render")
+    render.add_argument("file", nargs="?", default=DEFAULT_FILE)
+    render.add_argument("--characters", type=int, nargs="+", default=[1, 10, 100, 300, 1000, 3000])
+    render.add_argument("--frames", type=int, default=15)
+    render.add_argument("--size", default="1280x720")
     args = parser.parse_args(argv)
     command = "python -m game.bench " + " ".join(argv if argv is not None else sys.argv[1:])
     if args.what == "load":
@@ -238,6 +246,10 @@ def main(argv=None) -> int:
         print(f"  whole process: main.py --info   {r['info_process_ms']:8.1f} ms")
         print("  (model cache off: VIEWER_NO_CACHE=1; the cached re-open: python -m game.bench_reopen)")
         return 0
+    if args.what == "render":
+        from game import bench_render
+        width, height = (int(v) for v in args.size.lower().split("x"))
+        return bench_render.print_table(command, args.file, args.characters, args.frames, (width, height))
     from game.loader import load_model
     model = load_model(args.file)
     if args.what == "update":

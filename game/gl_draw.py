@@ -187,7 +187,7 @@ class CubeInstances:
 
 class MeshBuffer:
     """One triangle mesh: positions, normals, 4 joint indices and 4 weights
-    per vertex (static), and its index buffer; drawn with glDrawElements."""
+    per vertex (static), and its index buffer; drawn instanced."""
 
     def __init__(self, program: ShaderProgram, vertices, normals, joints, weights, faces, uvs=None):
         self.program = program
@@ -218,9 +218,10 @@ class MeshBuffer:
         """Per-vertex values in [0, 1] for the weights view."""
         self.heat.upload(np.asarray(values, np.float32))
 
-    def draw(self) -> None:
+    def draw(self, instances: int = 1) -> None:
+        """One draw call for ``instances`` copies (gl_InstanceID picks the palette row)."""
         self.vao.bind()
-        gl.glDrawElements(gl.GL_TRIANGLES, self.count, gl.GL_UNSIGNED_INT, None)
+        gl.glDrawElementsInstanced(gl.GL_TRIANGLES, self.count, gl.GL_UNSIGNED_INT, None, instances)
         gl.glBindVertexArray(0)
 
     def delete(self) -> None:
@@ -234,8 +235,9 @@ class MeshBuffer:
 
 
 class PaletteTexture:
-    """Joint matrices for the skinning shader: a one-row RGBA32F texture,
-    one column of a (column-major) 4x4 per texel, read with texelFetch."""
+    """Joint matrices of many instances for the skinning shader: an RGBA32F
+    texture, one row per instance, one column of a (column-major) 4x4 per
+    texel, read with texelFetch(ivec2(4 * matrix + column, instance))."""
 
     def __init__(self):
         self.texture = gl.GLuint()
@@ -243,19 +245,28 @@ class PaletteTexture:
         gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
         for parameter in (gl.GL_TEXTURE_MIN_FILTER, gl.GL_TEXTURE_MAG_FILTER):
             gl.glTexParameteri(gl.GL_TEXTURE_2D, parameter, gl.GL_NEAREST)
-        self.width = 0
+        self.size = (0, 0)
+        limit = gl.GLint()
+        gl.glGetIntegerv(gl.GL_MAX_TEXTURE_SIZE, ctypes.byref(limit))
+        self.max_size = int(limit.value)
 
     def upload(self, matrices: np.ndarray) -> None:
-        """``matrices`` (B, 4, 4), column vectors."""
-        columns = np.ascontiguousarray(np.swapaxes(np.asarray(matrices, np.float32), -1, -2)).reshape(-1, 4)
+        """``matrices`` (n, M, 4, 4) (or (M, 4, 4): one instance), column
+        vectors; n and 4 * M must not exceed ``max_size`` (draw in chunks)."""
+        matrices = np.asarray(matrices, np.float32)
+        if matrices.ndim == 3:
+            matrices = matrices[None]
+        rows = np.ascontiguousarray(np.swapaxes(matrices, -1, -2)).reshape(len(matrices), -1, 4)
+        size = (rows.shape[1], rows.shape[0])
+        gl.glActiveTexture(gl.GL_TEXTURE0)             # the palette's unit: never disturb unit 1
         gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
-        if len(columns) != self.width:
-            self.width = len(columns)
-            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGBA32F, self.width, 1, 0, gl.GL_RGBA,
-                            gl.GL_FLOAT, columns.ctypes.data)
+        if size != self.size:
+            self.size = size
+            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGBA32F, size[0], size[1], 0, gl.GL_RGBA,
+                            gl.GL_FLOAT, rows.ctypes.data)
         else:
-            gl.glTexSubImage2D(gl.GL_TEXTURE_2D, 0, 0, 0, self.width, 1, gl.GL_RGBA, gl.GL_FLOAT,
-                               columns.ctypes.data)
+            gl.glTexSubImage2D(gl.GL_TEXTURE_2D, 0, 0, 0, size[0], size[1], gl.GL_RGBA, gl.GL_FLOAT,
+                               rows.ctypes.data)
 
     def bind(self, unit: int = 0) -> None:
         gl.glActiveTexture(gl.GL_TEXTURE0 + unit)

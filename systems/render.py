@@ -272,18 +272,30 @@ class RenderSystem:
                 if texture is not None:
                     gl.glActiveTexture(gl.GL_TEXTURE1)
                     gl.glBindTexture(texture.target, texture.id)
-                palettes = skinning.joint_palette(group.world, mesh) if skinned else None
-                for c in range(group.count):        # one draw per character and mesh
-                    rigid = group.world[c, mesh.node_joint] @ mesh.node_offset if mesh.node_joint >= 0 \
-                        else group.placement[c] @ mesh.node_matrix
-                    gl_draw.set_matrix(program, "rigid", rigid)
-                    program["skinned"] = int(skinned)
-                    if skinned:
-                        self.palette.upload(palettes[c])
+                matrices = self._instance_matrices(group, mesh, skinned)
+                program["skinned"] = int(skinned)
+                program["rigid_index"] = matrices.shape[1] - 1
+                chunk = self.palette.max_size
+                for start in range(0, group.count, chunk):   # one draw per mesh (per 16k characters)
+                    part = matrices[start:start + chunk]
+                    self.palette.upload(part)
                     self.palette.bind(0)
-                    buffer.draw()
+                    buffer.draw(len(part))
         gl.glPolygonMode(gl.GL_FRONT_AND_BACK, gl.GL_FILL)
         program.stop()
+
+    @staticmethod
+    def _instance_matrices(group: CharacterGroup, mesh, skinned: bool) -> np.ndarray:
+        """(n, B + 1, 4, 4) per character: the mesh's joint palette (when
+        skinned) and, last, its rigid transform (its node's world matrix)."""
+        if mesh.node_joint >= 0:
+            rigid = group.world[:, mesh.node_joint] @ mesh.node_offset.astype(group.world.dtype)
+        else:
+            rigid = group.placement @ mesh.node_matrix
+        rigid = rigid[:, None].astype(np.float32)
+        if not skinned:
+            return rigid
+        return np.concatenate([skinning.joint_palette(group.world, mesh).astype(np.float32), rigid], axis=1)
 
     def _update_grid(self, camera: Camera) -> None:
         if camera.bounds_low is None:

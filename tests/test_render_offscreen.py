@@ -220,8 +220,10 @@ def _feedback_program(source: str, varyings: list[str]):
 @pytest.mark.parametrize("name, seconds", [("X/BCN_Epileptic.X", 1.3), ("FBX/animation_with_skeleton.fbx", 0.5)])
 def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, seconds):
     """Transform feedback reads back the vertex shader's skinned positions
-    (assets/shaders/skinned.vert, the one the viewer draws with) and they
-    equal the CPU reference to float32 precision."""
+    (assets/shaders/skinned.vert, the one the viewer draws with) for three
+    characters at different times in one instanced draw (all palettes in
+    one texture, a row each) and every instance equals the CPU reference
+    for its own pose to float32 precision."""
     import ctypes
     from types import SimpleNamespace
     from pyglet import gl
@@ -230,10 +232,12 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
     from game.world import World
     model = load_model(os.path.join(models, name))
     world = World()
+    instances = 3
     try:
-        world.spawn(model, seconds=seconds, speed=0.0)
+        for k in range(instances):
+            world.spawn(model, seconds=seconds * (1 + 0.5 * k), speed=0.0)
         world.step(0.0)
-        poses = next(iter(world.store)).world[0].copy()
+        poses = next(iter(world.store)).world.copy()           # (3, J, 4, 4)
     finally:
         world.close()
     window.switch_to()
@@ -249,10 +253,10 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
     worst = 0.0
     for mesh in model.meshes:
         joints, weights, _ = skinning.pack_weights(mesh)
-        matrices = skinning.joint_palette(poses, mesh)
-        rigid = (gl.GLfloat * 16)(*np.asarray(mesh.node_matrix, np.float32).flatten(order="F"))
-        gl.glUniformMatrix4fv(location("rigid"), 1, gl.GL_FALSE, rigid)
-        palette.upload(matrices)
+        matrices = skinning.joint_palette(poses, mesh)                 # (3, B, 4, 4)
+        rigid = np.broadcast_to(mesh.node_matrix, (instances, 1, 4, 4))
+        gl.glUniform1i(location("rigid_index"), matrices.shape[1])
+        palette.upload(np.concatenate([matrices, rigid], axis=1))
         palette.bind(0)
         buffer = gl_draw.MeshBuffer(SimpleNamespace(id=program), mesh.vertices, mesh.normals,
                                     joints, weights, mesh.faces)
@@ -260,24 +264,26 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
         out = gl.GLuint()
         gl.glGenBuffers(1, ctypes.byref(out))
         gl.glBindBuffer(gl.GL_TRANSFORM_FEEDBACK_BUFFER, out)
-        gl.glBufferData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, count * 16, None, gl.GL_STATIC_READ)
+        gl.glBufferData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, instances * count * 16, None, gl.GL_STATIC_READ)
         gl.glBindBufferBase(gl.GL_TRANSFORM_FEEDBACK_BUFFER, 0, out)
         gl.glEnable(gl.GL_RASTERIZER_DISCARD)
         buffer.vao.bind()
         gl.glBeginTransformFeedback(gl.GL_POINTS)
-        gl.glDrawArrays(gl.GL_POINTS, 0, count)
+        gl.glDrawArraysInstanced(gl.GL_POINTS, 0, count, instances)
         gl.glEndTransformFeedback()
         gl.glBindVertexArray(0)
         gl.glDisable(gl.GL_RASTERIZER_DISCARD)
-        result = np.empty((count, 4), np.float32)
+        result = np.empty((instances, count, 4), np.float32)
         gl.glGetBufferSubData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, 0, result.nbytes, result.ctypes.data)
         gl.glDeleteBuffers(1, ctypes.byref(out))
         buffer.delete()
-        cpu, _ = skinning.skin_cpu(mesh, matrices, joints, weights)
-        size = float(np.ptp(cpu, axis=0).max())
-        assert np.allclose(result[:, 3], 1.0)
-        error = np.abs(result[:, :3] - cpu).max() / size
-        worst = max(worst, error)
+        for k in range(instances):
+            cpu, _ = skinning.skin_cpu(mesh, matrices[k], joints, weights)
+            size = float(np.ptp(cpu, axis=0).max())
+            assert np.allclose(result[k, :, 3], 1.0)
+            error = np.abs(result[k, :, :3] - cpu).max() / size
+            worst = max(worst, error)
+        assert np.abs(result[0] - result[-1]).max() > 1e-3 * size   # the poses differ
     palette.delete()
     gl.glUseProgram(0)
     gl.glDeleteProgram(program)
@@ -321,5 +327,36 @@ def test_rigid_meshes_follow_their_animated_joint(window, models):
         a = render(window, viewer, renderer, 2.0, hud=False)
         b = render(window, viewer, renderer, 5.0, hud=False)
         assert (~background_mask(a)).sum() > 50 and np.abs(a - b).sum() > 0
+    finally:
+        viewer.close()
+
+
+def test_a_skinned_crowd_draws_every_character_in_one_draw_per_mesh(window, models):
+    """animation_with_skeleton.fbx x 4 on the crowd grid, skeleton hidden:
+    the skinned mesh appears around every character's place (all palettes
+    in one texture, one instanced draw per mesh)."""
+    from game import camera_math
+    from game.viewer import Viewer
+    from systems.render import RenderSystem
+    viewer = Viewer(os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx"),
+                    synchronous=True, crowd=4)
+    try:
+        for name in ("joints", "bones", "grid"):
+            setattr(viewer.overlays, name, False)
+        renderer = RenderSystem(viewer.world.store)
+        image = render(window, viewer, renderer, hud=False)
+        group = next(iter(viewer.world.store))
+        matrix = camera_math.projection_matrix(viewer.camera, SIZE[0] / SIZE[1]) @ \
+            camera_math.view_matrix(viewer.camera)
+        drawn = ~background_mask(image)
+
+        def covered(row: int) -> bool:
+            points = group.world[row, group.model.skeleton.visible_indices(), :3, 3]
+            x, y, _ = camera_math.project(matrix, points.mean(axis=0, keepdims=True), *SIZE)[0]
+            col, line = int(round(x)), int(round(y))       # the image's row 0 is the bottom
+            return bool(drawn[max(line - 6, 0):line + 7, max(col - 6, 0):col + 7].any())
+
+        assert group.count == 4 and all(covered(row) for row in range(4))
+        assert renderer.palette.size[1] == 4          # one texture row per character
     finally:
         viewer.close()
