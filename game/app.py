@@ -156,12 +156,12 @@ class ViewerWindow:
         self._last = now
         width, height = self.window.get_framebuffer_size()
         start = time.perf_counter()
-        self.renderer.draw(width, height, self.viewer.hud_text(), self.viewer.status)
+        self.renderer.draw(width, height, self.viewer.hud_text(), self.viewer.status, self.viewer.ui)
         self.viewer.render_ms = 1e3 * (time.perf_counter() - start)
         return pyglet.event.EVENT_HANDLED
 
 
-def run(path: str, clip_key=None, crowd: int = 1) -> int:
+def run(path: str, clip_key=None, crowd: int = 1, crossfade: float = 0.25, select=None) -> int:
     """Open the window on ``path``; return the exit status when it closes."""
     from game.viewer import Viewer
     from systems.render import RenderSystem
@@ -172,8 +172,8 @@ def run(path: str, clip_key=None, crowd: int = 1) -> int:
     except Exception as exc:       # NoSuchDisplayException and friends, raised on import
         raise ModelError("window", f"cannot open a window ({exc}); run it in a desktop "
                          "session (or under Xvfb), or render offscreen with --screenshot") from exc
-    viewer = Viewer(path, clip_key, crowd=crowd)
-    renderer = RenderSystem(viewer.world.store)
+    viewer = Viewer(path, clip_key, crowd=crowd, crossfade=crossfade, select=select)
+    renderer = RenderSystem(viewer.world.store, window)
     handlers = ViewerWindow(window, viewer, renderer)   # pyglet holds handlers weakly: keep it
     pyglet.app.run(1 / 60)
     del handlers

@@ -56,13 +56,16 @@ print(time.perf_counter() - start)
 """
 
 
-_NO_CACHE = {**os.environ, "VIEWER_NO_CACHE": "1"}   # measure the import, not the model cache
+def _environment(cache: bool) -> dict:
+    """This process's environment, with the model cache off unless ``cache``
+    (the load figures measure the import, not the cache)."""
+    return dict(os.environ) if cache else {**os.environ, "VIEWER_NO_CACHE": "1"}
 
 
-def _fresh_process_seconds(path: str, mode: str) -> float:
+def _fresh_process_seconds(path: str, mode: str, cache: bool = False) -> float:
     code = _COLD_LOAD.format(root=ROOT, path=path, mode=mode)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         env=_NO_CACHE)
+                         env=_environment(cache))
     return float(out.stdout.strip().splitlines()[-1])
 
 
@@ -74,7 +77,7 @@ def bench_load(path: str, runs: int) -> dict:
     for _ in range(runs):
         start = time.perf_counter()
         subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), path, "--info"],
-                       capture_output=True, check=True, env=_NO_CACHE)
+                       capture_output=True, check=True, env=_environment(False))
         info.append(time.perf_counter() - start)
     return {"file": os.path.basename(path), "runs": runs,
             "assimp_import_ms": 1e3 * statistics.median(bare),

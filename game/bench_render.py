@@ -32,7 +32,7 @@ def frame_times(path: str, characters: int, frames: int, size: tuple[int, int]) 
             start = time.perf_counter()
             viewer.tick(1 / 60)
             middle = time.perf_counter()
-            renderer.draw(*window.get_framebuffer_size(), viewer.hud_text(), viewer.status)
+            renderer.draw(*window.get_framebuffer_size(), viewer.hud_text(), viewer.status, viewer.ui)
             gl.glFinish()
             end = time.perf_counter()
             if frame >= 2:

@@ -52,10 +52,10 @@ def _open_twice(path: str) -> tuple[float, float]:
     folder = tempfile.mkdtemp(prefix="skelview-bench-cache-")
     try:
         with _environment(VIEWER_CACHE_DIR=folder, VIEWER_NO_CACHE=None):
-            first = _fresh_process_seconds(path, "worker")
+            first = _fresh_process_seconds(path, "worker", cache=True)
             if not any(name.endswith(".model") for name in os.listdir(folder)):
                 raise RuntimeError(f"the first open of {path} stored no cache entry in {folder}")
-            second = _fresh_process_seconds(path, "worker")
+            second = _fresh_process_seconds(path, "worker", cache=True)
         return first, second
     finally:
         shutil.rmtree(folder, ignore_errors=True)

@@ -42,6 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="N characters of the model on a grid, each at its own phase and speed")
     parser.add_argument("--size", default="1280x720", metavar="WxH",
                         help="image size for --screenshot (default 1280x720)")
+    parser.add_argument("--crossfade", type=float, default=0.25, metavar="SECONDS",
+                        help="blend time when switching clips (default 0.25; 0 cuts; O cycles it)")
+    parser.add_argument("--select", metavar="JOINT",
+                        help="select this joint (by name) and show its inspector and motion trail")
     return parser
 
 
@@ -79,17 +83,19 @@ def run(argv: list[str]) -> int:
         raise UsageError("--crowd must be between 1 and 100000")
     if not math.isfinite(args.time):
         raise UsageError("--time must be a finite number of seconds")
+    if not (math.isfinite(args.crossfade) and 0 <= args.crossfade <= 10):
+        raise UsageError("--crossfade must be between 0 and 10 seconds")
     from game import import_worker
     import_worker.prestart()          # its start-up overlaps with ours
     if args.screenshot:
         from game import screenshot
         screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip,
-                              args.crowd)
+                              args.crowd, select=args.select)
         return 0
     if not (args.info or args.export_poses):
         from game.loader import check_readable
         check_readable(args.model)
-        return _run_window(args.model, args.clip, args.crowd)
+        return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select)
     from game.loader import load_model
     model = load_model(args.model)
     model.source = args.model
@@ -103,7 +109,7 @@ def run(argv: list[str]) -> int:
     return 0
 
 
-def _run_window(model: str, clip, crowd: int = 1) -> int:
+def _run_window(model: str, clip, crowd: int = 1, crossfade: float = 0.25, select=None) -> int:
     from game.errors import ModelError
     hint = ("run it in a desktop session (or under Xvfb), or render offscreen with "
             "--screenshot OUT.png")
@@ -113,7 +119,7 @@ def _run_window(model: str, clip, crowd: int = 1) -> int:
         from game import app          # importing pyglet.window needs the display
     except Exception as exc:
         raise ModelError("window", f"cannot open a window ({exc}); {hint}") from exc
-    return app.run(model, clip, crowd)
+    return app.run(model, clip, crowd, crossfade, select)
 
 
 def main(argv: list[str] | None = None) -> int:

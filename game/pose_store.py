@@ -49,7 +49,9 @@ class CharacterGroup:
                # the animation system's clock (see systems.animation.advance)
                "origin": ((), np.float64), "ticks": ((), np.int64), "written": ((), np.float64),
                "anchor_speed": ((), np.float64), "anchor_clip": ((), np.int64),
-               "anchor_loop": ((), bool)}
+               "anchor_loop": ((), bool),
+               # crossfade (game.crossfade): seconds since the switch and its length
+               "fade_elapsed": ((), np.float64), "fade_duration": ((), np.float64)}
 
     def __init__(self, model: Model, library: ClipLibrary, dtype=np.float64):
         self.model = model
@@ -60,7 +62,10 @@ class CharacterGroup:
         self.slots: list[CharacterSlot] = []
         self._shapes = {name: (shape, dtype) for name, (shape, dtype) in self._FIELDS.items()}
         self._shapes.update({"local_t": ((j, 3), dtype), "local_q": ((j, 4), dtype),
-                             "local_s": ((j,), dtype), "world": ((j, 4, 4), dtype)})
+                             "local_s": ((j,), dtype), "world": ((j, 4, 4), dtype),
+                             # the pose shown when the clip switched, faded out from
+                             "fade_t": ((j, 3), dtype), "fade_q": ((j, 4), dtype),
+                             "fade_s": ((j,), dtype)})
         self._buffers = {name: np.zeros((0,) + shape, dtype) for name, (shape, dtype) in self._shapes.items()}
 
     def __getattr__(self, name):
@@ -88,10 +93,10 @@ class CharacterGroup:
         values = {"clip": clip, "seconds": seconds, "speed": speed, "playing": playing,
                   "loop": loop, "placement": np.eye(4) if placement is None else placement,
                   "origin": seconds, "ticks": 0, "written": np.nan, "anchor_speed": np.nan,
-                  "anchor_clip": -1, "anchor_loop": loop}
+                  "anchor_clip": -1, "anchor_loop": loop, "fade_elapsed": 0.0, "fade_duration": 0.0}
         for name, value in values.items():
             self._buffers[name][row] = value
-        for name in ("local_t", "local_q", "local_s", "world"):
+        for name in ("local_t", "local_q", "local_s", "world", "fade_t", "fade_q", "fade_s"):
             self._buffers[name][row] = np.nan
         slot = CharacterSlot(self, row)
         self.slots.append(slot)
@@ -113,10 +118,13 @@ class CharacterGroup:
 
 class PoseStore:
     """The character groups of one world, one per model, each with its library;
-    poses in ``dtype`` (see :class:`CharacterGroup`)."""
+    poses in ``dtype`` (see :class:`CharacterGroup`); the world-wide
+    crossfade length and root-motion switch."""
 
-    def __init__(self, dtype=np.float64):
+    def __init__(self, dtype=np.float64, crossfade: float = 0.0):
         self.dtype = np.dtype(dtype)
+        self.crossfade = crossfade      # seconds a clip switch blends over (0: cut)
+        self.in_place = False           # root motion removed: characters walk on the spot
         self.groups: dict[int, CharacterGroup] = {}
 
     def group_for(self, model: Model) -> CharacterGroup:

@@ -35,20 +35,22 @@ def save_color_buffer(out: str) -> None:
 
 
 def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_key=None,
-               crowd: int = 1) -> None:
-    """Render ``path`` at ``seconds`` of its clip (paused, clamped) into ``out``."""
+               crowd: int = 1, select: str | None = None) -> None:
+    """Render ``path`` at ``seconds`` of its clip (paused, clamped) into
+    ``out``, with the timeline (and, for ``select``, that joint's inspector
+    and motion trail)."""
     window = offscreen_window(*size)
     from game.viewer import Viewer
     from systems.render import RenderSystem
-    viewer = Viewer(path, clip_key, synchronous=True, crowd=crowd)
+    viewer = Viewer(path, clip_key, synchronous=True, crowd=crowd, select=select)
     try:
-        renderer = RenderSystem(viewer.world.store)
+        renderer = RenderSystem(viewer.world.store, window)
         playback = viewer.playback()
         playback.playing = False
         playback.seconds = min(max(seconds, 0.0), playback.duration)
         viewer.step_once(0.0)
         window.switch_to()
-        renderer.draw(*window.get_framebuffer_size(), viewer.hud_text(), viewer.status)
+        renderer.draw(*window.get_framebuffer_size(), viewer.hud_text(), viewer.status, viewer.ui)
         save_color_buffer(out)
     finally:
         viewer.close()

@@ -24,13 +24,15 @@ from components.overlays import Overlays
 from components.playback import Playback
 from game import camera_math
 from game.clip_library import ClipLibrary
+from game.viewer_ui import ModelUi, ViewerUi
 from game.errors import ModelError
 from game.frame_clock import FixedStepper
 from game.model import Model
 from game.world import World
-from systems import camera_control, overlay_control, playback_control
+from systems import camera_control, overlay_control, playback_control, root_motion
 
 STEP = 1.0 / 120.0
+CROSSFADE = 0.25        # seconds a clip switch blends over, by default
 ERROR_SECONDS = 8.0     # how long a failed load's message stays over a playing model
 
 
@@ -42,6 +44,7 @@ class Prepared:
     library: ClipLibrary
     clip: int
     bounds: tuple
+    ui: ModelUi
 
 
 def prepare(path: str, clip_key=None) -> Prepared:
@@ -52,7 +55,7 @@ def prepare(path: str, clip_key=None) -> Prepared:
     clip = model.find_clip(clip_key, source=path)
     library = ClipLibrary.for_model(model)
     clip = clip if clip >= 0 else library.clip_count
-    return Prepared(model, library, clip, skeleton_bounds(model, library, clip))
+    return Prepared(model, library, clip, skeleton_bounds(model, library, clip), ModelUi(model, library))
 
 
 def _timed(processor, timings: dict):
@@ -69,11 +72,16 @@ def _timed(processor, timings: dict):
 
 
 class Viewer:
-    def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1):
+    def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1,
+                 crossfade: float = CROSSFADE, select: str | None = None):
+        """``select``: a joint name to select (with inspector and trail) once loaded."""
         self.path = path
+        self._select = select
         self.crowd_size = max(1, int(crowd))
         self.crowd: list[int] = []           # characters beyond the first
-        self.world = World(dtype=np.float32)   # float32 poses: half the memory traffic
+        # float32 poses: half the memory traffic
+        self.world = World(dtype=np.float32, crossfade=max(float(crossfade), 0.0))
+        self.ui = ViewerUi(self)
         self.input = InputState()
         self.overlays = Overlays()
         self.camera = Camera()
@@ -117,6 +125,8 @@ class Viewer:
         self.world.add_system(self.camera_system, camera_control.PRIORITY)
         self.world.add_system(overlay_control.OverlayControlSystem(), overlay_control.PRIORITY)
         self.world.add_system(playback_control.PlaybackControlSystem(self.input), playback_control.PRIORITY)
+        self.world.add_system(root_motion.RootMotionSystem(self.world.store, self.input),
+                              root_motion.PRIORITY)
         for _, processor in self.world.systems:
             _timed(processor, self.timings)
 
@@ -130,6 +140,9 @@ class Viewer:
         self.model, self.library = prepared.model, prepared.library
         self._prepared = prepared
         self.character = self.world.spawn(prepared.model, prepared.clip)
+        self.ui.install(prepared.ui)
+        if self._select:
+            self.select_joint(self._select)
         self.resize_crowd(self.crowd_size)
         self.status = ""
 
@@ -157,8 +170,48 @@ class Viewer:
         camera_math.frame_bounds(self.camera, low, high + extent, self.camera_system.aspect)
 
     def set_viewport(self, width: int, height: int) -> None:
-        """The window's size changed: F (and the first framing) fit this aspect."""
-        self.camera_system.aspect = camera_math.aspect_ratio(width, height)
+        """The window's size changed (window pixels): F (and the first
+        framing) fit this aspect; panning scales with this height."""
+        self.camera_system.set_viewport(width, height)
+
+    def select_joint(self, name: str) -> None:
+        """Select the visible joint called ``name`` (its inspector and trail
+        shown), or report that it does not exist."""
+        skeleton = self.model.skeleton
+        visible = [skeleton.names[j] for j in skeleton.visible_indices()]
+        if name not in visible:
+            self._failed(f"{self.path}: no joint named {name!r} to select")
+            return
+        self.overlays.selected = visible.index(name)
+        self.ui.user_selected = self.ui.inspector_shown = self.ui.trail_shown = True
+
+    # --- the timeline and clip list take left presses first (game/app.py asks)
+    def ui_press(self, x: float, y: float) -> bool:
+        """A left press at framebuffer pixel (x, y): True when the UI takes it."""
+        self.world.activate()
+        return self.ui.press(x, y)
+
+    def ui_drag(self, x: float, y: float) -> None:
+        self.world.activate()
+        self.ui.drag(x, y)
+
+    def ui_release(self, x: float, y: float) -> None:
+        self.world.activate()
+        self.ui.release(x, y)
+
+    def _ui_input(self) -> None:
+        """The UI's keys and the view's clicks, before the systems see the step's input."""
+        if self.character is None:
+            return
+        self.world.activate()
+        self.input.pressed[:] = self.ui.take_keys(self.input.pressed)
+        for x, y in self.input.clicks:
+            self.ui.click(x, y)
+        self.input.clicks.clear()
+
+    def _camera_points(self) -> None:
+        """Where orbit turns and what follow keeps in view (before each step)."""
+        self.camera.focus_point, self.camera.follow_point = self.ui.camera_points()
 
     def poll_loading(self) -> None:
         """Install the model when the loading thread is done (main thread)."""
@@ -211,7 +264,10 @@ class Viewer:
             self._expire_status(elapsed)
         steps = self.stepper.advance(elapsed)
         self.timings.clear()
+        if steps:
+            self._ui_input()
         for k in range(steps):
+            self._camera_points()
             self.world.step(STEP)
             if k == 0:
                 self.input.end_step()
@@ -221,6 +277,8 @@ class Viewer:
 
     def step_once(self, dt: float = 0.0) -> None:
         """Run every system once with ``dt`` (offscreen rendering, tests)."""
+        self._ui_input()
+        self._camera_points()
         self.world.step(dt)
         self.input.end_step()
 

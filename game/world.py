@@ -25,11 +25,13 @@ _names = itertools.count()
 class World:
     """An esper world with the animation and hierarchy systems."""
 
-    def __init__(self, name: str | None = None, reference: bool = False, dtype=np.float64):
+    def __init__(self, name: str | None = None, reference: bool = False, dtype=np.float64,
+                 crossfade: float = 0.0):
         """``reference=True`` runs the plain numpy systems instead of the kernels;
-        ``dtype`` is the pose precision (the viewer uses float32)."""
+        ``dtype`` is the pose precision (the viewer uses float32); ``crossfade``
+        the seconds a clip switch blends over (0: cut; the viewer uses 0.25)."""
         self.name = name or f"world-{next(_names)}"
-        self.store = PoseStore(dtype)
+        self.store = PoseStore(dtype, crossfade)
         self.reference = reference
         self.systems: list[tuple[int, object]] = []
         self.activate()

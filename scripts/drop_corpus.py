@@ -46,7 +46,7 @@ def drop_all(paths: list[str], log=print) -> dict[str, list[str]]:
                     viewer._future.exception()          # wait for the loading thread
                 viewer.tick(1 / 60)
                 window.switch_to()
-                renderer.draw(320, 240, viewer.hud_text(), viewer.status)
+                renderer.draw(320, 240, viewer.hud_text(), viewer.status, viewer.ui)
                 group = next(iter(viewer.world.store), None)
                 if group is not None and not np.all(np.isfinite(group.world)):
                     raise RuntimeError("NaN in the pose")

@@ -412,7 +412,7 @@ def load_cycles(path: str, cycles: int, via: str = "world", every: int | None = 
                         result.failures.append((cycle, viewer.error))
                     if renderer is not None:
                         window.switch_to()
-                        renderer.draw(*SIZE, viewer.hud_text(), viewer.status)
+                        renderer.draw(*SIZE, viewer.hud_text(), viewer.status, viewer.ui)
                         gl_finish()     # see gl_finish: llvmpipe queues frames otherwise
                 if cycle % every == 0:
                     figures = measure(window if renderer is not None else None)

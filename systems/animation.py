@@ -7,7 +7,7 @@ import functools
 import esper
 import numpy as np
 
-from game import kernels
+from game import crossfade, kernels
 from game.pose_store import CharacterGroup, PoseStore
 
 PRIORITY = 20   # esper runs higher priorities first: animation before hierarchy
@@ -81,7 +81,8 @@ def sample(group: CharacterGroup, reference: bool = False, rows: slice = slice(N
 
 
 class AnimationSystem(esper.Processor):
-    """Playback and keyframe sampling for every character group of a store."""
+    """Playback, keyframe sampling and crossfades (``store.crossfade``
+    seconds, see :mod:`game.crossfade`) for every character group."""
 
     def __init__(self, store: PoseStore, reference: bool = False):
         self.store = store
@@ -90,5 +91,7 @@ class AnimationSystem(esper.Processor):
     def process(self, dt: float) -> None:
         for group in self.store:
             if group.count:
+                crossfade.begin(group, self.store.crossfade)
                 advance(group, dt, self.reference)
                 sample(group, self.reference)
+                crossfade.apply(group, dt)

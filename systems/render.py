@@ -1,11 +1,14 @@
 """Rendering system: draws the world once per frame (after the fixed steps).
 
-3D pass (depth-tested): floor grid and world axes, bones (a line from each
-visible joint to its visible parent), joint cubes (one instanced draw for
-every joint of every character), each joint's local axes.  2D pass: joint
-name labels, HUD, help, and the status line (loading, errors).  One buffer
-per kind, rebuilt from the packed world matrices each frame.  Imports GL:
-only the window and the offscreen renderer use this module.
+3D pass (depth-tested): floor grid and world axes, meshes (one instanced
+draw per mesh for every character), bones (a line from each visible joint
+to its visible parent), joint cubes (one instanced draw for every joint of
+every character; the selected joint and joints near a rotation-key flip
+lit), each joint's local axes, the selected joint's motion trail.  2D pass:
+joint name labels, HUD, help, the status line (loading, errors), and the
+inspection UI (timeline, inspector panel, clip list; game/ui_draw.py).  One
+buffer per kind, rebuilt from the packed world matrices each frame.
+Imports GL: only the window and the offscreen renderer use this module.
 """
 from __future__ import annotations
 
@@ -31,6 +34,9 @@ LIGHT = np.array([0.4, 0.8, 0.45]) / np.linalg.norm([0.4, 0.8, 0.45])
 MAX_LABELS = 300
 MESH_COLOR = (0.72, 0.70, 0.66)
 SELECTED_COLOR = (1.0, 0.25, 0.9)
+FLIP_COLOR = (1.0, 0.15, 0.15)
+TRAIL_PAST = (0.95, 0.55, 0.25)
+TRAIL_FUTURE = (0.35, 0.85, 1.0)
 
 
 class _MeshLook:
@@ -105,6 +111,7 @@ class _SkeletonLook:
         colors[roots] = ROOT_COLOR
         self.colors = colors
         self.names = [skeleton.names[j] for j in self.visible]
+        self.position = position                     # skeleton index -> index among the visible
         self.cube_size = None
 
     def selected_joint(self, overlays: Overlays) -> int:
@@ -162,14 +169,20 @@ def grid_lines(low: np.ndarray, high: np.ndarray):
 class RenderSystem:
     """Draws the store's characters as seen by the first Camera entity."""
 
-    def __init__(self, store: PoseStore):
+    def __init__(self, store: PoseStore, window=None):
+        """``window``: the pyglet window whose projection the 2D UI sets to
+        framebuffer pixels (HiDPI); None offscreen (window = framebuffer)."""
         self.store = store
+        self.window = window
+        self.ui = None
+        self.ui_draw = None
         self.lines_program = gl_draw.load_program("lines")
         self.cubes_program = gl_draw.load_program("cubes")
         self.grid = gl_draw.LineBuffer(self.lines_program)
         self.bones = gl_draw.LineBuffer(self.lines_program)
         self.axes = gl_draw.LineBuffer(self.lines_program)
         self.cubes = gl_draw.CubeInstances(self.cubes_program)
+        self.trail = gl_draw.LineBuffer(self.lines_program)
         self.skinned_program = gl_draw.load_program("skinned")
         self.palette = gl_draw.PaletteTexture()
         self.mesh_looks: dict[int, _MeshLook] = {}
@@ -193,10 +206,14 @@ class RenderSystem:
             return camera, overlays
         return None, None
 
-    def draw(self, width: int, height: int, hud_text: str = "", status: str = "") -> None:
-        """Draw one frame into the current framebuffer of ``width`` x ``height`` pixels."""
+    def draw(self, width: int, height: int, hud_text: str = "", status: str = "", ui=None) -> None:
+        """Draw one frame into the current framebuffer of ``width`` x ``height``
+        pixels; ``ui`` (a game.viewer_ui.ViewerUi) adds the inspection UI."""
         if width <= 0 or height <= 0:
             return                                  # minimised or zero-size window
+        self.ui = ui
+        if ui is not None:
+            ui.set_size(width, height)
         gl.glViewport(0, 0, width, height)
         gl.glClearColor(*BACKGROUND)
         gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
@@ -207,6 +224,23 @@ class RenderSystem:
             self._draw_3d(camera, overlays, view_proj)
             self._draw_labels(overlays, view_proj, width, height)
         self._draw_text(overlays, width, height, hud_text, status)
+        if ui is not None and overlays is not None:
+            self._draw_ui(ui, overlays, width, height)
+
+    def _draw_ui(self, ui, overlays: Overlays, width: int, height: int) -> None:
+        """Timeline (always), inspector panel (I, or after picking), clip list (Tab)."""
+        if self.ui_draw is None:
+            from game.ui_draw import UiDraw
+            self.ui_draw = UiDraw(self.window)
+        state = ui.timeline_state()
+        if state is not None:
+            self.ui_draw.draw_timeline(*state)
+        if ui.inspector_shown:
+            self.ui_draw.draw_inspector(ui.panel_lines(), width, height)
+        playback = ui.playback()
+        if ui.clip_list.is_open and playback is not None:
+            self.ui_draw.draw_clip_list(ui.list_layout, ui.data.rows, ui.clip_list, playback.clip,
+                                        width, height)
 
     def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray) -> None:
         gl.glEnable(gl.GL_DEPTH_TEST)
@@ -231,6 +265,7 @@ class RenderSystem:
             self.axes.set(axis_points, np.tile(np.repeat(AXIS_COLORS, 2, axis=0), (len(axis_points) // 6, 1)))
             self.axes.draw(2.0)
         self.lines_program.stop()
+        self._draw_trail(view_proj)
         if overlays.joints:
             self.cubes_program.use()
             gl_draw.set_matrix(self.cubes_program, "view_proj", view_proj)
@@ -239,6 +274,27 @@ class RenderSystem:
             self.cubes.draw()
             self.cubes_program.stop()
         gl.glDisable(gl.GL_DEPTH_TEST)
+
+    def _draw_trail(self, view_proj: np.ndarray) -> None:
+        """The selected joint's path over the past (orange) and next (blue)
+        second, fading out away from now (alpha blended)."""
+        trail = self.ui.trail() if self.ui is not None else None
+        if trail is None:
+            return
+        points, alpha = trail
+        middle = len(points) // 2
+        colors = np.empty((len(points), 4))
+        colors[:middle], colors[middle:] = (*TRAIL_PAST, 1.0), (*TRAIL_FUTURE, 1.0)
+        colors[:, 3] = alpha
+        segments = np.repeat(np.arange(len(points)), 2)[1:-1]
+        gl.glEnable(gl.GL_BLEND)
+        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+        self.lines_program.use()
+        gl_draw.set_matrix(self.lines_program, "view_proj", view_proj)
+        self.trail.set(points[segments], colors[segments])
+        self.trail.draw(3.0)
+        self.lines_program.stop()
+        gl.glDisable(gl.GL_BLEND)
 
     def _draw_meshes(self, view_proj: np.ndarray, overlays: Overlays) -> None:
         """Every character's meshes: skinned by its joint palette, or rigid
@@ -337,9 +393,15 @@ class RenderSystem:
             centers.append(c.reshape(-1, 3))
             sizes.append(np.full(c.shape[0] * c.shape[1], size))
             tinted = look.colors.copy()
-            if overlays.weights and len(look.visible):    # the joint whose weights are shown
+            ui = self.ui
+            selecting = overlays.weights or (ui is not None and (ui.user_selected or ui.inspector_shown))
+            if selecting and len(look.visible):             # the selected joint
                 tinted[overlays.selected % len(look.visible)] = SELECTED_COLOR
-            colors.append(np.tile(tinted, (group.count, 1)))
+            tiled = np.tile(tinted, (group.count, 1))
+            if ui is not None and group is ui._group():      # the first character's flipping joints
+                flipping = [look.position[j] for j in ui.flipping_joints() if j in look.position]
+                tiled[flipping] = FLIP_COLOR
+            colors.append(tiled)
             if overlays.bones and len(look.child):
                 bones.append(np.stack([c[:, look.child], c[:, look.parent]], axis=2).reshape(-1, 3))
             if overlays.axes:

@@ -21,7 +21,7 @@ def viewer():
 def test_systems_run_in_a_fixed_order(viewer):
     assert viewer.world.system_order() == [
         "CameraControlSystem", "OverlayControlSystem", "PlaybackControlSystem",
-        "AnimationSystem", "HierarchySystem"]
+        "AnimationSystem", "HierarchySystem", "RootMotionSystem"]
 
 
 def test_the_viewer_logic_imports_no_gl():

@@ -1,0 +1,187 @@
+"""Crossfades (a step of the animation system) and root motion in place."""
+import os
+
+import esper
+import numpy as np
+import pytest
+
+import builders
+from components.playback import Character, Playback
+from game import crossfade
+from game.world import World
+from systems import hierarchy, root_motion
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+STEP = 1 / 120
+
+
+def two_clips():
+    """Root slides along x (walk: 0 -> 10 in 1 s; run: 100 -> 80), the
+    child turns about z (walk 0 -> 90 deg, run: 180 -> 90 deg)."""
+    skel = builders.skeleton([-1, 0], [[0, 0, 0], [1, 0, 0]], names=["root", "arm"])
+    walk = builders.clip(1.0, name="walk", translation={0: ([0, 1], [[0, 0, 0], [10, 0, 0]])},
+                         rotation={1: ([0, 1], [builders.axis_angle([0, 0, 1], 0),
+                                                builders.axis_angle([0, 0, 1], 90)])})
+    run = builders.clip(1.0, name="run", translation={0: ([0, 1], [[100, 0, 0], [80, 0, 0]])},
+                        rotation={1: ([0, 1], [builders.axis_angle([0, 0, 1], 180),
+                                               builders.axis_angle([0, 0, 1], 90)])})
+    return builders.model(skel, [walk, run])
+
+
+def alone(model, clip, seconds):
+    world = World()
+    try:
+        world.spawn(model, clip, seconds=seconds, speed=0.0)
+        world.step(0.0)
+        return next(iter(world.store)).world[0].copy()
+    finally:
+        world.close()
+
+
+@pytest.fixture(params=[False, True], ids=["kernel", "numpy"])
+def fading_world(request):
+    world = World(reference=request.param, crossfade=0.25)
+    yield world
+    world.close()
+
+
+def test_weight_is_smooth_and_ends_exactly():
+    x = np.linspace(0, 0.25, 11)
+    w = crossfade.weight(x, 0.25)
+    assert w[0] == 0 and w[-1] == 1 and np.all(np.diff(w) > 0)
+    assert crossfade.weight(0.3, 0.25) == 1 and crossfade.weight(0.0, 0.0) == 1
+
+
+def test_switching_clips_never_jumps_and_lands_on_the_new_clip(fading_world):
+    model = two_clips()
+    entity = fading_world.spawn(model, 0, seconds=0.5)
+    playback = esper.component_for_entity(entity, Playback)
+    group = next(iter(fading_world.store))
+    fading_world.step(STEP)
+    before = group.world[0].copy()
+    playback.clip, playback.seconds = 1, 0.0            # what the ] key does
+    previous, largest = before, 0.0
+    for _ in range(int(0.25 / STEP) + 2):
+        fading_world.step(STEP)
+        largest = max(largest, np.abs(group.world[0] - previous).max())
+        previous = group.world[0].copy()
+    # a cut moves the root by ~95 at once; the fade spreads it over 30 steps
+    # (smoothstep's steepest step is 1.5x the mean: ~4.8)
+    assert largest < 2 * 95 / 30
+    assert np.allclose(group.world[0], alone(model, 1, playback.seconds), atol=1e-9)
+
+
+def test_first_step_after_the_switch_is_next_to_the_old_pose(fading_world):
+    model = two_clips()
+    entity = fading_world.spawn(model, 0, seconds=0.5)
+    group = next(iter(fading_world.store))
+    fading_world.step(STEP)
+    shown = group.world[0, :, :3, 3].copy()
+    esper.component_for_entity(entity, Playback).clip = 1
+    fading_world.step(STEP)
+    w = crossfade.weight(STEP, 0.25)
+    assert np.abs(group.world[0, :, :3, 3] - shown).max() < 2 * w * 100
+
+
+def test_a_switch_mid_fade_continues_from_the_shown_pose(fading_world):
+    model = two_clips()
+    entity = fading_world.spawn(model, 0, seconds=0.2)
+    playback = esper.component_for_entity(entity, Playback)
+    group = next(iter(fading_world.store))
+    fading_world.step(STEP)
+    playback.clip = 1
+    for _ in range(10):
+        fading_world.step(STEP)
+    shown = group.world[0].copy()
+    playback.clip = 0                                     # back, mid-fade
+    fading_world.step(STEP)
+    assert np.abs(group.world[0] - shown).max() < 2 * 95 / 30
+    for _ in range(40):
+        fading_world.step(STEP)
+    assert np.allclose(group.world[0], alone(model, 0, playback.seconds), atol=1e-9)
+
+
+def test_no_crossfade_cuts():
+    model = two_clips()
+    world = World(crossfade=0.0)
+    try:
+        entity = world.spawn(model, 0, seconds=0.5)
+        world.step(STEP)
+        playback = esper.component_for_entity(entity, Playback)
+        playback.clip, playback.seconds = 1, 0.0
+        world.step(STEP)
+        assert np.allclose(next(iter(world.store)).world[0], alone(model, 1, playback.seconds))
+    finally:
+        world.close()
+
+
+def test_fades_move_with_their_rows_when_others_are_removed(fading_world):
+    model = two_clips()
+    entities = [fading_world.spawn(model, 0, seconds=0.1 * k) for k in range(4)]
+    fading_world.step(STEP)
+    for entity in entities:
+        esper.component_for_entity(entity, Playback).clip = 1
+    fading_world.step(STEP)
+    reference = World(crossfade=0.25)
+    try:
+        kept = reference.spawn(model, 0, seconds=0.3)
+        reference.step(STEP)
+        reference.activate()
+        esper.component_for_entity(kept, Playback).clip = 1
+        reference.step(STEP)
+        fading_world.despawn(entities[0])                 # row 3 moves into row 0
+        for _ in range(5):
+            fading_world.step(STEP)
+            reference.step(STEP)
+        fading_world.activate()
+        slot = esper.component_for_entity(entities[3], Character).slot
+        mine = next(iter(fading_world.store)).world[slot.row]
+        assert np.allclose(mine, next(iter(reference.store)).world[0], atol=1e-9)
+    finally:
+        reference.close()
+
+
+def test_in_place_keeps_the_root_over_its_placement_and_the_body_intact():
+    from game.loader import load_model
+    model = load_model(os.path.join(ROOT, "assets", "models", "01_01.bvh"))
+    world, free = World(), World()
+    try:
+        placement = np.eye(4)
+        placement[:3, 3] = [50.0, 0.0, -20.0]
+        for w in (world, free):
+            w.spawn(model, seconds=3.0, placement=placement)
+            w.step(STEP)
+        world.store.in_place = True
+        moved = root_motion.RootMotionSystem(world.store)
+        group, other = next(iter(world.store)), next(iter(free.store))
+        root = int(root_motion.motion_roots(group)[0])
+        assert model.skeleton.names[root] == "Hips"
+        for _ in range(30):
+            world.step(0.05)
+            free.step(0.05)
+            world.activate()
+            moved.process(0.05)
+            position = group.world[0, root, :3, 3]
+            assert position[[0, 2]] == pytest.approx([50.0, -20.0], abs=1e-9)
+            assert position[1] == pytest.approx(other.world[0, root, 1, 3])
+            relative = group.world[0, :, :3, 3] - position
+            assert np.allclose(relative, other.world[0, :, :3, 3] - other.world[0, root, :3, 3])
+    finally:
+        world.close()
+        free.close()
+
+
+def test_y_toggles_in_place():
+    from components.input_state import InputState
+    from game.pose_store import PoseStore
+    store, keys = PoseStore(), InputState()
+    system = root_motion.RootMotionSystem(store, keys)
+    keys.press("Y")
+    system.process(0.0)
+    assert store.in_place
+    keys.end_step()
+    system.process(0.0)
+    assert store.in_place
+    keys.press("Y")
+    system.process(0.0)
+    assert not store.in_place
