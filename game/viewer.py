@@ -298,6 +298,9 @@ class Viewer:
             lines.append(self._playback_line(playback))
             if self.crowd_size > 1:
                 lines.append(f"characters {self.crowd_size}   ( , / . remove / add 10)")
+            store = self.world.store
+            lines.append(f"camera {self.camera.mode} (C)   crossfade {store.crossfade:g} s (O)   "
+                         f"root motion {'in place' if store.in_place else 'on'} (Y)")
             visible = self.model.skeleton.visible_indices()
             if len(visible) and self.overlays.weights:
                 joint = int(visible[self.overlays.selected % len(visible)])

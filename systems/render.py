@@ -195,11 +195,12 @@ class RenderSystem:
                                      font_name="monospace", font_size=10, color=(235, 235, 235, 255))
         self.status = pyglet.text.Label("", font_size=16, anchor_x="center", anchor_y="center",
                                         color=(255, 235, 160, 255))
-        help_text = "\n".join(f"{keys:<18} {what}" for keys, what in HELP)
-        self.help = pyglet.text.Label(help_text, anchor_x="center", anchor_y="center", multiline=True,
-                                      width=760, font_name="monospace", font_size=11,
-                                      color=(255, 255, 255, 255))
-        self.help_box = pyglet.shapes.Rectangle(0, 0, 800, 24 * len(HELP) + 30, color=(0, 0, 0, 190))
+        half = (len(HELP) + 1) // 2                  # two columns: fits a 720-pixel window
+        self.help = [pyglet.text.Label("\n".join(f"{keys:<20} {what}" for keys, what in column),
+                                       anchor_x="left", anchor_y="top", multiline=True, width=630,
+                                       font_name="monospace", font_size=9, color=(255, 255, 255, 255))
+                     for column in (HELP[:half], HELP[half:])]
+        self.help_box = pyglet.shapes.Rectangle(0, 0, 1260, 17 * half + 26, color=(0, 0, 0, 225))
 
     def _view(self):
         for _, (camera, overlays) in esper.get_components(Camera, Overlays):
@@ -449,8 +450,9 @@ class RenderSystem:
             self.status.x, self.status.y = width // 2, height // 2
             self.status.draw()
         if overlays is not None and overlays.help:
-            self.help_box.x = width // 2 - self.help_box.width // 2
-            self.help_box.y = height // 2 - self.help_box.height // 2
-            self.help_box.draw()
-            self.help.x, self.help.y = width // 2, height // 2
-            self.help.draw()
+            box = self.help_box
+            box.x, box.y = width // 2 - box.width // 2, height // 2 - box.height // 2
+            box.draw()
+            for k, column in enumerate(self.help):
+                column.x, column.y = box.x + 12 + k * (box.width // 2), box.y + box.height - 12
+                column.draw()
