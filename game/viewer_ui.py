@@ -160,6 +160,8 @@ class ViewerUi:
                 self.choose_clip(picked)
             if inside:
                 return True
+            if self.layout.hit(x, y) == "clip_name":
+                return True             # the press closed the list: do not open it again
         if self.layout.hit(x, y) == "clip_name":
             self.clip_list.toggle(0 if playback.rest else playback.clip, self.list_layout.visible)
             return True
