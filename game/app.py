@@ -72,7 +72,8 @@ class ViewerWindow:
 
     def on_key_press(self, symbol, modifiers):
         name = _key_name(symbol)
-        if name == "ESCAPE" and not self.viewer.ui.clip_list.is_open:   # Esc closes the list first
+        ui = getattr(self.viewer, "ui", None)
+        if name == "ESCAPE" and not (ui is not None and ui.clip_list.is_open):   # Esc closes the list first
             self.window.close()
             return pyglet.event.EVENT_HANDLED
         if name:

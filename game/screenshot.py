@@ -44,6 +44,8 @@ def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_
     from systems.render import RenderSystem
     viewer = Viewer(path, clip_key, synchronous=True, crowd=crowd, select=select)
     try:
+        if viewer.error:
+            raise ModelError(path, viewer.error.split(": ", 1)[-1])
         renderer = RenderSystem(viewer.world.store, window)
         playback = viewer.playback()
         playback.playing = False

@@ -141,10 +141,10 @@ class Viewer:
         self._prepared = prepared
         self.character = self.world.spawn(prepared.model, prepared.clip)
         self.ui.install(prepared.ui)
-        if self._select:
-            self.select_joint(self._select)
         self.resize_crowd(self.crowd_size)
         self.status = ""
+        if self._select:
+            self.select_joint(self._select)
 
     def resize_crowd(self, count: int) -> None:
         """Have ``count`` characters of the model on a square grid, each with
@@ -180,7 +180,8 @@ class Viewer:
         skeleton = self.model.skeleton
         visible = [skeleton.names[j] for j in skeleton.visible_indices()]
         if name not in visible:
-            self._failed(f"{self.path}: no joint named {name!r} to select")
+            self.error = f"{self.path}: no joint named {name!r} to select"
+            self.status, self._status_age = f"error: {self.error}", 0.0
             return
         self.overlays.selected = visible.index(name)
         self.ui.user_selected = self.ui.inspector_shown = self.ui.trail_shown = True
@@ -220,9 +221,10 @@ class Viewer:
         future, self._future = self._future, None
         path, self._loading_path = self._loading_path, None
         try:
-            self._install(future.result())
-            self.path = path
+            prepared = future.result()
             self.error = None
+            self._install(prepared)
+            self.path = path
         except ModelError as exc:
             self._failed(str(exc))
         except Exception as exc:          # never let a bad file take the window down

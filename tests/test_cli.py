@@ -191,3 +191,18 @@ def test_control_bytes_from_a_broken_file_are_escaped():
     from game.errors import ModelError
     assert str(ModelError("x.bvh", "unexpected token '\x1e' at\nline 3")) == \
         "x.bvh: unexpected token '\\x1e' at\\x0aline 3"
+
+
+def test_screenshot_with_an_unknown_joint_is_one_error_line(tmp_path):
+    out = tmp_path / "shot.png"
+    result = run(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"),
+                 "--screenshot", str(out), "--select", "NoSuchJoint")
+    assert result.returncode == 1 and not out.exists()
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "01_01.bvh" in lines[0] and "NoSuchJoint" in lines[0], result.stderr
+
+
+def test_crossfade_must_be_a_sane_number():
+    result = run(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"),
+                 "--crossfade", "-1", "--info")
+    assert result.returncode == 2 and "--crossfade" in result.stderr

@@ -562,15 +562,13 @@ def test_select_at_start_shows_the_joint_with_inspector_and_trail():
         viewer.close()
 
 
-@pytest.mark.xfail(strict=True, reason="BUG in game/viewer.py: _install() reports a bad --select via "
-                   "select_joint() and then clears the status (self.status = ''); the background path "
-                   "(poll_loading) also clears viewer.error afterwards, so the message is lost")
 def test_an_unknown_joint_given_at_start_is_reported():
     viewer = Viewer(CMU, select="NoSuchJoint")             # as the window starts it (background load)
     try:
         viewer._future.result(timeout=60)
         viewer.tick(0.0)
         assert viewer.character is not None
-        assert "NoSuchJoint" in viewer.status
+        assert "NoSuchJoint" in viewer.status and "NoSuchJoint" in viewer.error
+        assert "previous model" not in viewer.status
     finally:
         viewer.close()
