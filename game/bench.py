@@ -203,6 +203,8 @@ def _print_crowd_notes(model, rows: list[dict], path: str) -> None:
         r = by_n[1000]
         verdict = "met" if r["kernels_mjps"] >= 50 else "NOT met"
         print(f"target >= 50 M joints/s at N = 1000 on one core: {r['kernels_mjps']:.1f} M/s ({verdict}); "
+              f"counting only the {animated} animated joints "
+              f"{r['kernels_mjps'] * animated / model.skeleton.count:.1f} M/s; "
               f"ozz-animation (C++) measured 44 M/s on this machine type (FIELD-NOTES)")
     if 10000 in by_n:
         r = by_n[10000]

@@ -44,7 +44,7 @@ class AnimatedTracks:
     uneven: np.ndarray    # (a,) bool: needs searchsorted
     shifted: np.ndarray | None = None   # times + track * stride, for searchsorted
     stride: float = 0.0
-    pairs: tuple | None = None          # rotation only: slerp terms of (k, k+1)
+    slerp_terms: tuple | None = None    # cache of ``pairs`` (not kept after packing)
     packed: np.ndarray | None = None    # (K, 4 or 8) float32 records: what the kernels read
     mode: np.ndarray | None = None      # (a,) int8 UNIFORM / EVEN / UNEVEN
     frames: np.ndarray | None = None    # (F, record, a) float32 when every track shares one uniform grid
@@ -61,10 +61,16 @@ class AnimatedTracks:
         out = cls(tracks.joints[keep], first, last, inv, start, end - 2,
                   tracks.times, tracks.values, np.zeros(len(keep), bool))
         out._find_uneven(counts[keep])
-        if tracks.values.shape[1] == 4:
-            out.pairs = _slerp_pairs(tracks.values)
         out._pack()
         return out
+
+    @property
+    def pairs(self) -> tuple | None:
+        """Rotation only: (angle, 1 / sin angle, sign) of every key pair (k, k+1)
+        (see :func:`_slerp_pairs`), computed on first use."""
+        if self.slerp_terms is None and self.values.shape[1] == 4:
+            self.slerp_terms = _slerp_pairs(self.values)
+        return self.slerp_terms
 
     def _pack(self) -> None:
         """The float32 key records the kernels read, stored once per clip:
@@ -75,14 +81,29 @@ class AnimatedTracks:
         ``vqs.NLERP_ANGLE``: lerp weights) and sign, then padding.
         """
         width = self.values.shape[1]
-        records = self._records(width)
         if self._aligned():
-            count = int(self.hi[0] - self.start[0] + 2)
-            rows = self.start[None, :] + np.arange(count)[:, None]          # (F, a)
-            used = 6 if width == 4 else width
-            self.frames = np.ascontiguousarray(records[rows][:, :, :used].transpose(0, 2, 1))
+            self.frames = self._frame_records(width)
         else:
-            self.packed = records
+            self.packed = self._records(width)
+
+    def _frame_records(self, width: int) -> np.ndarray:
+        """(F, 6 or width, a) float32: per key time, every track's record side by side."""
+        count = int(self.hi[0] - self.start[0] + 2)
+        rows = self.start[None, :] + np.arange(count)[:, None]          # (F, a) key indices
+        if np.array_equal(self.start, self.start[0] + count * np.arange(len(self.start))):
+            block = slice(int(self.start[0]), int(self.start[0]) + count * len(self.start))
+            values = self.values[block].reshape(len(self.start), count, width).transpose(1, 2, 0)
+            take = lambda a: a[block].reshape(len(self.start), count).T       # noqa: E731
+        else:                                                                  # tracks apart
+            values = self.values[rows].transpose(0, 2, 1)
+            take = lambda a: a[rows]                                           # noqa: E731
+        frames = np.empty((count, 6 if width == 4 else width, len(self.start)), np.float32)
+        frames[:, :width] = values
+        if width == 4:
+            theta, sign, _ = _pair_angles(self.values)
+            frames[:, 4] = take(theta)
+            frames[:, 5] = take(sign)
+        return frames
 
     def _aligned(self) -> bool:
         """Every track uniform on the same key times (BVH, baked FBX): then
@@ -100,10 +121,10 @@ class AnimatedTracks:
     def _records(self, width: int) -> np.ndarray:
         """Per key, float32: the value, and for rotations the pair's angle and sign."""
         if width == 4:
-            theta, _, sign = self.pairs
+            theta, sign, _ = _pair_angles(self.values)
             packed = np.zeros((len(self.values), 8), np.float32)
             packed[:, :4] = self.values
-            packed[:, 4] = np.where(theta < vqs.NLERP_ANGLE, 0.0, theta)
+            packed[:, 4] = theta
             packed[:, 5] = sign
             return packed
         packed = np.zeros((len(self.values), 4 if width == 3 else width), np.float32)
@@ -133,8 +154,8 @@ class AnimatedTracks:
             key_times = self.times[keys]
         grid = (key_times - np.repeat(self.first, counts)) * np.repeat(self.inv_step, counts)
         deviation = np.abs(grid - (keys - np.repeat(self.start, counts)))
-        track_deviation = np.zeros(len(counts))
-        np.maximum.at(track_deviation, track, deviation)
+        # keys are grouped by track (counts > 1 each): the worst key of each track
+        track_deviation = np.maximum.reduceat(deviation, np.cumsum(counts) - counts)
         self.mode[track_deviation > _UNIFORM_TOLERANCE] = EVEN
         self.mode[track_deviation > _EVEN_TOLERANCE] = UNEVEN
         off = deviation > _EVEN_TOLERANCE
@@ -169,19 +190,27 @@ class AnimatedTracks:
         i[:, cols] = np.clip(found, self.start[cols], self.hi[cols])
 
 
-def _slerp_pairs(values: np.ndarray):
-    """Angle, 1/sin(angle) and sign of every consecutive key pair (k, k+1).
-
-    The sign is -1 where dot < 0 (the second key is negated: shortest
-    path).  Below ``vqs.NLERP_ANGLE`` the angle is set to a tiny value so
-    the slerp weights become exactly the lerp weights (1 - u, u): nlerp.
-    """
+def _pair_angles(values: np.ndarray):
+    """Angle (radians, float32, 0 below ``vqs.NLERP_ANGLE``), sign (+-1, int8)
+    and |cos| of every consecutive key pair (k, k+1); the last key's pair is
+    (0, +1, 1).  The sign is -1 where dot < 0 (the second key is negated:
+    shortest path)."""
     dot = np.einsum("ki,ki->k", values[:-1], values[1:])
     sign = np.append(np.where(dot < 0, -1, 1).astype(np.int8), np.int8(1))
+    cos = np.append(np.minimum(np.abs(dot), 1.0), 1.0)
     # arccos loses digits near 0, but there the slerp weights barely depend
     # on the angle (error ~ angle * its error, below 1e-12).
-    cos = np.append(np.minimum(np.abs(dot), 1.0), 1.0)
     theta = np.arccos(cos)
+    theta[theta < vqs.NLERP_ANGLE] = 0.0
+    return theta, sign, cos
+
+
+def _slerp_pairs(values: np.ndarray):
+    """Angle, 1/sin(angle) and sign of every consecutive key pair (k, k+1),
+    for the numpy reference slerp.  Below ``vqs.NLERP_ANGLE`` the angle is set
+    to a tiny value so the slerp weights become exactly the lerp weights
+    (1 - u, u): nlerp."""
+    theta, sign, cos = _pair_angles(values)
     tiny = theta < vqs.NLERP_ANGLE
     theta[tiny] = 1e-200
     # 1/sin(theta) = 1/sqrt(1 - cos^2); both weights share it, and the result
