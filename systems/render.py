@@ -34,6 +34,7 @@ LIGHT = np.array([0.4, 0.8, 0.45]) / np.linalg.norm([0.4, 0.8, 0.45])
 MAX_LABELS = 300
 MESH_COLOR = (0.72, 0.70, 0.66)
 SELECTED_COLOR = (1.0, 0.25, 0.9)
+HUD_EVERY_FRAMES = 8     # the HUD's text is laid out again this often (~7 Hz at 60 FPS)
 FLIP_COLOR = (1.0, 0.15, 0.15)
 TRAIL_PAST = (0.95, 0.55, 0.25)
 TRAIL_FUTURE = (0.35, 0.85, 1.0)
@@ -176,6 +177,7 @@ class RenderSystem:
         self.window = window
         self.ui = None
         self.ui_draw = None
+        self._hud_frames = 0
         self.lines_program = gl_draw.load_program("lines")
         self.cubes_program = gl_draw.load_program("cubes")
         self.grid = gl_draw.LineBuffer(self.lines_program)
@@ -227,6 +229,18 @@ class RenderSystem:
         self._draw_text(overlays, width, height, hud_text, status)
         if ui is not None and overlays is not None:
             self._draw_ui(ui, overlays, width, height)
+
+    def _set_hud(self, text: str) -> None:
+        """Lay the HUD out again (pyglet: ~2 ms a time) at most every
+        HUD_EVERY_FRAMES frames (its numbers change every frame; the timeline
+        shows the exact time), at once when its number of lines changes."""
+        self._hud_frames += 1
+        old = self.hud.text
+        if text == old:
+            return
+        if old.count("\n") != text.count("\n") or self._hud_frames >= HUD_EVERY_FRAMES:
+            self.hud.text = text
+            self._hud_frames = 0
 
     def _draw_ui(self, ui, overlays: Overlays, width: int, height: int) -> None:
         """Timeline (always), inspector panel (I, or after picking), clip list (Tab)."""
@@ -442,11 +456,12 @@ class RenderSystem:
 
     def _draw_text(self, overlays, width: int, height: int, hud_text: str, status: str) -> None:
         if overlays is not None and overlays.hud and hud_text:
-            self.hud.text = hud_text
+            self._set_hud(hud_text)
             self.hud.x, self.hud.y = 10, height - 10
             self.hud.draw()
         if status:
-            self.status.text = status
+            if self.status.text != status:
+                self.status.text = status
             self.status.x, self.status.y = width // 2, height // 2
             self.status.draw()
         if overlays is not None and overlays.help:
