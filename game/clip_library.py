@@ -44,7 +44,7 @@ class AnimatedTracks:
     uneven: np.ndarray    # (a,) bool: needs searchsorted
     shifted: np.ndarray | None = None   # times + track * stride, for searchsorted
     stride: float = 0.0
-    slerp_terms: tuple | None = None    # cache of ``pairs`` (not kept after packing)
+    slerp_terms: tuple | None = None    # cache of ``pairs`` (computed by the numpy reference only)
     packed: np.ndarray | None = None    # (K, 4 or 8) float32 records: what the kernels read
     mode: np.ndarray | None = None      # (a,) int8 UNIFORM / EVEN / UNEVEN
     frames: np.ndarray | None = None    # (F, record, a) float32 when every track shares one uniform grid
@@ -255,7 +255,9 @@ class ClipLibrary:
         self.frame_seconds = np.array([_frame_seconds(clip, animated) for clip, animated in
                                        zip(list(model.clips) + [None], self.animated)])
         self.static_inexact = self._static_inexact(model)
-        self.exact_by_clip = np.zeros((self.clip_count + 1, self.joint_count), bool)
+        # one row per clip and the rest pose, and an all-False row (crossfades)
+        self.no_exact = self.clip_count + 1
+        self.exact_by_clip = np.zeros((self.clip_count + 2, self.joint_count), bool)
         for clip, joints in enumerate(self.static_inexact):
             self.exact_by_clip[clip, joints] = True
 

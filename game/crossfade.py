@@ -9,6 +9,10 @@ blend).  Translation and scale lerp; rotations nlerp along the shortest
 path (as ozz-animation blends), then normalise.  The old clip is not
 sampled further: it is held, the new one plays.  Time in a fade follows the
 simulation steps (a paused character still fades in).  ``duration`` 0 cuts.
+While a character fades, joints whose rest matrix is not a VQS (non-uniform
+scale) are shown by their VQS, not the exact matrix (see
+``systems.hierarchy.exact_rows``); the exact matrix returns when the fade
+ends.
 """
 from __future__ import annotations
 
@@ -22,8 +26,11 @@ def begin(group: CharacterGroup, duration: float) -> np.ndarray:
     system's advance re-anchors them) start a fade from their current
     local pose; returns those rows."""
     rows = np.flatnonzero((group.clip != group.anchor_clip) & (group.anchor_clip >= 0))
-    if len(rows) == 0 or duration <= 0:
+    if duration <= 0:                                    # a cut, also ending a fade under way
+        group.fade_duration[rows] = group.fade_elapsed[rows] = 0.0
         return rows[:0]
+    if len(rows) == 0:
+        return rows
     shown = np.all(np.isfinite(group.local_q[rows]), axis=(1, 2))
     rows = rows[shown]                                   # a fresh row has no pose to keep
     group.fade_t[rows] = group.local_t[rows]

@@ -96,9 +96,9 @@ def sample_rotations(seconds, joints, first, last, inv_step, start, hi, mode, ti
     """
     n, count = seconds.shape[0], out.shape[1]
     flat = out.reshape(n * count, 4)
-    coef = np.empty(8, out.dtype)          # constants in out's dtype
+    coef = np.empty(6, out.dtype)          # constants in out's dtype
     coef[0], coef[1], coef[2], coef[3] = 1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0
-    coef[4], coef[5], coef[6], coef[7] = 1.0 / 362880.0, -1.0 / 39916800.0, 0.0, 0.0
+    coef[4], coef[5] = 1.0 / 362880.0, -1.0 / 39916800.0
     u_typed = np.empty(1, out.dtype)
     for k in range(joints.shape[0]):
         j = joints[k]
@@ -127,9 +127,9 @@ def sample_rotations_aligned(seconds, joints, first, last, inv_step, top, frames
     """
     n, count, tracks = seconds.shape[0], out.shape[1], joints.shape[0]
     flat = out.reshape(n * count, 4)
-    coef = np.empty(8, out.dtype)
+    coef = np.empty(6, out.dtype)
     coef[0], coef[1], coef[2], coef[3] = 1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0
-    coef[4], coef[5], coef[6], coef[7] = 1.0 / 362880.0, -1.0 / 39916800.0, 0.0, 0.0
+    coef[4], coef[5] = 1.0 / 362880.0, -1.0 / 39916800.0
     one, c1, c2, c3, c4, c5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     buffer = np.empty((4, tracks), out.dtype)
     u_typed = np.empty(1, out.dtype)

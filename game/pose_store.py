@@ -51,7 +51,9 @@ class CharacterGroup:
                "anchor_speed": ((), np.float64), "anchor_clip": ((), np.int64),
                "anchor_loop": ((), bool),
                # crossfade (game.crossfade): seconds since the switch and its length
-               "fade_elapsed": ((), np.float64), "fade_duration": ((), np.float64)}
+               "fade_elapsed": ((), np.float64), "fade_duration": ((), np.float64),
+               # root motion in place (systems.root_motion): where the motion root is held
+               "hold": ((3,), np.float64)}
 
     def __init__(self, model: Model, library: ClipLibrary, dtype=np.float64):
         self.model = model
@@ -93,7 +95,8 @@ class CharacterGroup:
         values = {"clip": clip, "seconds": seconds, "speed": speed, "playing": playing,
                   "loop": loop, "placement": np.eye(4) if placement is None else placement,
                   "origin": seconds, "ticks": 0, "written": np.nan, "anchor_speed": np.nan,
-                  "anchor_clip": -1, "anchor_loop": loop, "fade_elapsed": 0.0, "fade_duration": 0.0}
+                  "anchor_clip": -1, "anchor_loop": loop, "fade_elapsed": 0.0, "fade_duration": 0.0,
+                  "hold": np.nan}
         for name, value in values.items():
             self._buffers[name][row] = value
         for name in ("local_t", "local_q", "local_s", "world", "fade_t", "fade_q", "fade_s"):

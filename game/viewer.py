@@ -143,8 +143,9 @@ class Viewer:
         self.ui.install(prepared.ui)
         self.resize_crowd(self.crowd_size)
         self.status = ""
-        if self._select:
+        if self._select:                     # --select: for the model it was given with
             self.select_joint(self._select)
+            self._select = None
 
     def resize_crowd(self, count: int) -> None:
         """Have ``count`` characters of the model on a square grid, each with
@@ -156,13 +157,14 @@ class Viewer:
         side = int(np.ceil(np.sqrt(count)))
         while len(self.crowd) + 1 > count:
             self.world.despawn(self.crowd.pop())
-        duration = float(self.library.durations[prepared.clip])
+        clip = self.playback().clip          # newcomers play what the first character plays
+        duration = float(self.library.durations[clip])
         for k in range(len(self.crowd) + 1, count):
             placement = np.eye(4)
             placement[0, 3], placement[2, 3] = (k % side) * spacing, (k // side) * spacing
             phase = (k * 0.6180339887) % 1.0 * duration
             speed = 1.0 + 0.15 * (((k * 0.7548776662) % 1.0) * 2.0 - 1.0)
-            self.crowd.append(self.world.spawn(prepared.model, prepared.clip, seconds=phase,
+            self.crowd.append(self.world.spawn(prepared.model, clip, seconds=phase,
                                                speed=speed, placement=placement))
         self.crowd_size = count
         rows = (count - 1) // side

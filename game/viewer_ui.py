@@ -27,6 +27,7 @@ NAVIGATION = {"CTRL+UP": "parent", "CTRL+DOWN": "child", "CTRL+LEFT": "previous"
 FLIP_HIGHLIGHT_SECONDS = 0.1   # a joint is highlighted this close (s) to one of its flips
 PANEL_EVERY_FRAMES = 6         # the inspector's text is laid out again at most this often
 TRAIL_SPAN = 1.0               # seconds before and after now
+TRAIL_SAMPLES = 61             # samples over the trail's two seconds
 
 
 class ModelUi:
@@ -61,7 +62,10 @@ class ViewerUi:
 
     # --- model and window
     def install(self, data: ModelUi) -> None:
+        """A new model: its UI data; the selection starts again at the first joint."""
         self.data = data
+        self.viewer.overlays.selected = 0
+        self.user_selected = self.inspector_shown = False
         self.clip_list = timeline.ClipListState(len(data.model.clips))
         self.scrub.cancel()
         self._ticks_for = None
@@ -187,8 +191,9 @@ class ViewerUi:
                 playback.seconds = seconds
 
     def click(self, x: float, y: float) -> bool:
-        """A left click in the view: select the joint under it (of any character
-        shown; the inspector follows the first).  True when one was picked."""
+        """A left click in the view: select the joint of the first character
+        under it (the inspector, trail and timeline show the first character).
+        True when one was picked."""
         viewer, group = self.viewer, self._group()
         if group is None or self.layout is None or group.count == 0:
             return False
@@ -274,23 +279,39 @@ class ViewerUi:
         group = playback.slot.group
         points, alpha, _ = self.data.trails.points(playback.clip, playback.seconds, joint,
                                                    group.placement[playback.slot.row],
-                                                   span=TRAIL_SPAN, loop=playback.loop)
+                                                   span=TRAIL_SPAN, samples=TRAIL_SAMPLES,
+                                                   loop=playback.loop)
         if self.viewer.world.store.in_place:
             points = self._in_place(points, playback)
         return points, alpha
 
     def _in_place(self, points: np.ndarray, playback) -> np.ndarray:
-        """The trail as the character is shown in place: the root's horizontal
-        motion removed at every sample (the path relative to the root)."""
+        """The trail as the character is shown in place: at every sample the
+        motion root's horizontal travel from where it is held is removed."""
         from systems import root_motion
         group = playback.slot.group
+        row = playback.slot.row
         root = int(root_motion.motion_roots(group)[playback.clip])
         roots, _, _ = self.data.trails.points(playback.clip, playback.seconds, root,
-                                              group.placement[playback.slot.row],
-                                              span=TRAIL_SPAN, loop=playback.loop)
-        offset = roots - group.placement[playback.slot.row][:3, 3]
+                                              group.placement[row], span=TRAIL_SPAN,
+                                              samples=TRAIL_SAMPLES, loop=playback.loop)
+        hold = group.hold[row] if not np.isnan(group.hold[row, 0]) else roots[len(roots) // 2]
+        offset = roots - hold
         offset[:, 1] = 0.0
         return points - offset
+
+    def trail_style(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(past (n,), keep (n - 1,)) for the trail's samples: which are where
+        the joint was (earlier in clip time, later when playing backwards),
+        and which segments to draw (not across a loop's wrap)."""
+        playback = self.playback()
+        if playback is None:
+            return None
+        times, offsets = trail.sample_times(playback.seconds, playback.duration, TRAIL_SPAN,
+                                            TRAIL_SAMPLES, playback.loop)
+        past = offsets < 0 if playback.speed >= 0 else offsets > 0
+        keep = np.diff(times) >= 0                     # a wrap runs back to the start
+        return past, keep
 
     def flipping_joints(self) -> np.ndarray:
         """Skeleton indices of visible joints of the first character within

@@ -36,10 +36,20 @@ class Levels:
             self.steps.append((idx, parents[idx]))
 
 
+def exact_rows(group: CharacterGroup) -> np.ndarray:
+    """Per character, the row of ``library.exact_by_clip`` to use: its clip's,
+    or the all-False row while it crossfades (the blend is of VQS poses, so
+    an exact rest matrix must not pop in before the fade ends)."""
+    fading = group.fade_elapsed < group.fade_duration
+    if not fading.any():
+        return group.clip
+    return np.where(fading, group.library.no_exact, group.clip)
+
+
 def propagate(group: CharacterGroup, rows: slice = slice(None)) -> None:
     """Write ``group.world[rows]`` from the local transforms (compiled kernel)."""
     skeleton = group.model.skeleton
-    kernels.propagate(group.clip[rows], group.local_t[rows], group.local_q[rows],
+    kernels.propagate(exact_rows(group)[rows], group.local_t[rows], group.local_q[rows],
                       group.local_s[rows], skeleton.parents, skeleton.root_base,
                       group.placement[rows], group.library.exact_by_clip,
                       skeleton.rest_matrix, group.world[rows])
@@ -49,7 +59,7 @@ def local_matrices(group: CharacterGroup) -> np.ndarray:
     """(n, J, 4, 4) local matrices; unanimated joints whose rest matrix is
     not a VQS (non-uniform scale) use that matrix."""
     local = vqs.to_matrix((group.local_t, group.local_q, group.local_s))
-    exact = group.library.exact_by_clip[group.clip]          # (n, J)
+    exact = group.library.exact_by_clip[exact_rows(group)]          # (n, J)
     if exact.any():
         local[exact] = np.broadcast_to(group.model.skeleton.rest_matrix, local.shape)[exact]
     return local

@@ -291,17 +291,20 @@ class RenderSystem:
         gl.glDisable(gl.GL_DEPTH_TEST)
 
     def _draw_trail(self, view_proj: np.ndarray) -> None:
-        """The selected joint's path over the past (orange) and next (blue)
-        second, fading out away from now (alpha blended)."""
+        """The selected joint's path over the past (orange: where it was) and
+        next (blue) second, fading out away from now (alpha blended), broken
+        where a looping clip wraps."""
         trail = self.ui.trail() if self.ui is not None else None
         if trail is None:
             return
         points, alpha = trail
-        middle = len(points) // 2
+        past, keep = self.ui.trail_style()
         colors = np.empty((len(points), 4))
-        colors[:middle], colors[middle:] = (*TRAIL_PAST, 1.0), (*TRAIL_FUTURE, 1.0)
+        colors[:] = (*TRAIL_FUTURE, 1.0)
+        colors[past] = (*TRAIL_PAST, 1.0)
         colors[:, 3] = alpha
-        segments = np.repeat(np.arange(len(points)), 2)[1:-1]
+        starts = np.flatnonzero(keep)                  # no segment across a loop's wrap
+        segments = np.stack([starts, starts + 1], axis=1).reshape(-1)
         gl.glEnable(gl.GL_BLEND)
         gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
         self.lines_program.use()

@@ -141,34 +141,108 @@ def test_fades_move_with_their_rows_when_others_are_removed(fading_world):
         reference.close()
 
 
-def test_in_place_keeps_the_root_over_its_placement_and_the_body_intact():
+def test_in_place_holds_the_root_where_it_was_and_keeps_the_body_intact():
+    """Turning in place on moves nothing; then the root stays there (also
+    across the loop's wrap) at its own height, the body around it intact."""
     from game.loader import load_model
     model = load_model(os.path.join(ROOT, "assets", "models", "01_01.bvh"))
+    duration = model.clips[0].duration
     world, free = World(), World()
     try:
         placement = np.eye(4)
         placement[:3, 3] = [50.0, 0.0, -20.0]
         for w in (world, free):
-            w.spawn(model, seconds=3.0, placement=placement)
+            w.spawn(model, seconds=duration - 1.0, placement=placement)
             w.step(STEP)
+        group, other = next(iter(world.store)), next(iter(free.store))
         world.store.in_place = True
         moved = root_motion.RootMotionSystem(world.store)
-        group, other = next(iter(world.store)), next(iter(free.store))
         root = int(root_motion.motion_roots(group)[0])
         assert model.skeleton.names[root] == "Hips"
-        for _ in range(30):
+        moved.process(0.0)
+        assert np.array_equal(group.world[0], other.world[0])     # switching on: no jump
+        held = group.world[0, root, :3, 3].copy()
+        for _ in range(40):                                       # 2 s: through the wrap
             world.step(0.05)
             free.step(0.05)
             world.activate()
             moved.process(0.05)
             position = group.world[0, root, :3, 3]
-            assert position[[0, 2]] == pytest.approx([50.0, -20.0], abs=1e-9)
+            assert position[[0, 2]] == pytest.approx(held[[0, 2]], abs=1e-9)
             assert position[1] == pytest.approx(other.world[0, root, 1, 3])
             relative = group.world[0, :, :3, 3] - position
             assert np.allclose(relative, other.world[0, :, :3, 3] - other.world[0, root, :3, 3])
+        assert np.abs(other.world[0, root, [0, 2], 3] - held[[0, 2]]).max() > 1.0   # it did travel
+        world.store.in_place = False
+        world.step(0.05)
+        free.step(0.05)
+        world.activate()
+        moved.process(0.05)
+        assert np.isnan(group.hold).all() and np.allclose(group.world[0], other.world[0])
     finally:
         world.close()
         free.close()
+
+
+def test_the_motion_root_is_the_shallowest_joint_that_really_moves():
+    """A constant baked translation track (Blender's Armature node) is not it."""
+    skel = builders.skeleton([-1, 0, 1], [[0, 0, 0], [0, 1, 0], [0, 1, 0]],
+                             names=["Armature", "Hips", "Spine"])
+    walk = builders.clip(1.0, name="walk",
+                         translation={0: ([0, 1], [[0, 0, 0], [0, 0, 0]]),
+                                      1: ([0, 1], [[0, 1, 0], [5, 1, 0]])})
+    world = World()
+    try:
+        world.spawn(builders.model(skel, [walk]))
+        group = next(iter(world.store))
+        assert root_motion.motion_roots(group).tolist() == [1, 0]     # walk, rest pose
+    finally:
+        world.close()
+
+
+def test_a_cut_during_a_fade_ends_it():
+    model = two_clips()
+    world = World(crossfade=0.25)
+    try:
+        entity = world.spawn(model, 0, seconds=0.5)
+        world.step(STEP)
+        playback = esper.component_for_entity(entity, Playback)
+        playback.clip = 1
+        for _ in range(5):
+            world.step(STEP)
+        world.store.crossfade = 0.0
+        world.activate()
+        playback.clip, playback.seconds = 0, 0.9
+        world.step(STEP)
+        assert np.allclose(next(iter(world.store)).world[0], alone(model, 0, playback.seconds))
+    finally:
+        world.close()
+
+
+def test_fading_to_the_rest_pose_of_a_non_uniform_rest_never_jumps(models):
+    """MotionCaptureROM.ase has joints whose rest matrix is not a VQS: they
+    fade like the others (by their VQS) instead of popping to the exact rest."""
+    from game.loader import load_model
+    model = load_model(os.path.join(models, "ASE", "MotionCaptureROM.ase"))
+    world = World(crossfade=0.25)
+    try:
+        entity = world.spawn(model, 0, seconds=5.0)
+        group = next(iter(world.store))
+        assert group.library.exact_by_clip[group.library.clip_count].any()
+        world.step(STEP)
+        previous, steps = group.world[0, :, :3, 3].copy(), []
+        for k in range(60):
+            if k == 10:
+                world.activate()
+                esper.component_for_entity(entity, Playback).clip = group.library.clip_count
+            world.step(STEP)
+            now = group.world[0, :, :3, 3].copy()
+            steps.append(np.abs(now - previous).max())
+            previous = now
+        extent = np.ptp(previous, axis=0).max()
+        assert max(steps[10:40]) < 0.1 * extent, (max(steps), extent)
+    finally:
+        world.close()
 
 
 def test_y_toggles_in_place():

@@ -334,45 +334,45 @@ def test_o_cycles_the_crossfade_lengths_and_wraps(cmu):
     assert store.crossfade == 0.0
 
 
-def test_y_holds_the_root_over_its_placement(cmu):
+def test_y_holds_the_root_where_it_was(cmu):
+    """Y: nothing moves at the switch; then the hips stay where they were
+    (their height follows the clip) and the body moves with them; Y again
+    shows the root where the clip has it."""
     group = group_of(cmu)
     playback = cmu.playback()
     hips = int(root_motion.motion_roots(group)[0])
     assert cmu.model.skeleton.names[hips] == "Hips"
     pause_at(cmu, 10.0)
-    free = group.world[0, hips, :3, 3].copy()
-    assert np.hypot(free[0], free[2]) > 1.0         # the CMU actor has moved away from the origin
+    free = group.world[0].copy()
     playback.playing = True
-    press(cmu, "Y")
+    press(cmu, "Y", dt=0.0)
     assert cmu.world.store.in_place
+    assert np.allclose(group.world[0], free, atol=1e-4)                 # no jump
+    held = free[hips, :3, 3]
     for _ in range(60):
         cmu.tick(STEP)
         root = group.world[0, hips, :3, 3]
-        assert root[0] == pytest.approx(0.0, abs=1e-4) and root[2] == pytest.approx(0.0, abs=1e-4)
-    pause_at(cmu, 10.0)
-    held = group.world[0, hips, :3, 3]
-    assert held[1] == pytest.approx(free[1], abs=1e-4)            # height kept
-    head = joint_index(cmu, "Head")                               # the body moved along with the root
-    offset = free - held
-    offset[1] = 0
+        assert root[0] == pytest.approx(held[0], abs=1e-3) and root[2] == pytest.approx(held[2], abs=1e-3)
+    playback.playing = False
+    cmu.step_once(0.0)
+    shown = group.world[0].copy()
     press(cmu, "Y", dt=0.0)
     assert not cmu.world.store.in_place
-    assert np.allclose(group.world[0, hips, :3, 3], free, atol=1e-4)
-    in_place_head = group.world[0, head, :3, 3] - offset
-    press(cmu, "Y", dt=0.0)
-    assert np.allclose(group.world[0, head, :3, 3], in_place_head, atol=1e-3)
+    travel = group.world[0, hips, :3, 3] - shown[hips, :3, 3]
+    assert abs(travel[1]) < 1e-4 and np.hypot(travel[0], travel[2]) > 0.1   # it had walked on
+    assert np.allclose(group.world[0, :, :3, 3] - travel, shown[:, :3, 3], atol=1e-3)
 
 
-def test_y_holds_every_character_of_a_crowd_over_its_own_placement():
+def test_y_holds_every_character_of_a_crowd_where_it_was():
     viewer = make(CMU, crowd=4)
     try:
-        press(viewer, "Y")
-        for _ in range(20):
-            viewer.tick(STEP)
         group = group_of(viewer)
         hips = int(root_motion.motion_roots(group)[0])
-        offset = group.world[:, hips, :3, 3] - group.placement[:, :3, 3]
-        assert np.abs(offset[:, [0, 2]]).max() < 1e-3
+        press(viewer, "Y", dt=0.0)
+        start = group.world[:, hips, :3, 3].copy()
+        for _ in range(20):
+            viewer.tick(STEP)
+        assert np.abs(group.world[:, hips][:, [0, 2], 3] - start[:, [0, 2]]).max() < 1e-3
         assert len(set(np.round(group.placement[:, 0, 3], 3))) > 1        # different places
     finally:
         viewer.close()
@@ -501,12 +501,13 @@ def test_in_place_trail_is_relative_to_the_root(cmu):
     points, _ = cmu.ui.trail()
     middle = len(points) // 2
     assert np.allclose(points[middle], cmu.ui.selected_world(), atol=1e-4)   # the in-place pose
-    assert not np.allclose(points[middle], free[middle], atol=1.0)
+    assert np.allclose(points[middle], free[middle], atol=1e-3)    # switching on moves nothing...
+    assert not np.allclose(points[0], free[0], atol=1.0)            # ...but the path is relative
     assert np.allclose(points[:, 1], free[:, 1])    # only horizontal motion is removed
     press(cmu, "CTRL+UP", "CTRL+UP", "CTRL+UP", "CTRL+UP", "CTRL+UP", "CTRL+UP", "CTRL+UP", dt=0.0)
     assert selected_name(cmu) == "Hips"
     roots, _ = cmu.ui.trail()                       # the root's own trail: on the spot
-    assert np.abs(roots[:, [0, 2]]).max() < 1e-6
+    assert np.ptp(roots[:, [0, 2]], axis=0).max() < 1e-5
     assert np.ptp(roots[:, 1]) > 0.1                # it still jumps up and down
 
 
@@ -570,5 +571,50 @@ def test_an_unknown_joint_given_at_start_is_reported():
         assert viewer.character is not None
         assert "NoSuchJoint" in viewer.status and "NoSuchJoint" in viewer.error
         assert "previous model" not in viewer.status
+    finally:
+        viewer.close()
+
+
+def test_the_trail_is_not_drawn_across_the_loop_wrap(cmu):
+    """Near the end of a looping clip the trail's samples wrap to the start:
+    that segment is left out, so no streak crosses the scene."""
+    cmu.select_joint("Hips")
+    playback = cmu.playback()
+    playback.playing = False
+    playback.seconds = playback.duration - 0.3
+    cmu.step_once(0.0)
+    points, _ = cmu.ui.trail()
+    past, keep = cmu.ui.trail_style()
+    lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    assert keep.sum() == len(keep) - 1                      # exactly the wrap is left out
+    assert lengths[~keep].max() > 10 * lengths[keep].max()  # and it was the streak
+    assert past[:len(past) // 2].all() and not past[len(past) // 2 + 1:].any()
+    playback.speed = -1.0                          # backwards: where it was is later clip time
+    assert cmu.ui.trail_style()[0][-1] and not cmu.ui.trail_style()[0][0]
+
+
+def test_select_applies_to_the_first_model_only():
+    viewer = Viewer(CMU, synchronous=True, select="LeftHand")
+    try:
+        assert viewer.ui.user_selected and viewer.error is None
+        viewer.open(os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh"))
+        viewer._future.result(timeout=60)
+        viewer.tick(0.0)
+        assert viewer.error is None and "error" not in viewer.status
+        assert not viewer.ui.user_selected and viewer.overlays.selected == 0
+    finally:
+        viewer.close()
+
+
+def test_characters_added_later_play_the_clip_shown():
+    viewer = Viewer(MAN, synchronous=True)
+    try:
+        viewer.ui.set_size(800, 600)
+        viewer.ui.choose_clip(1)
+        viewer.step_once(1 / 120)
+        viewer.input.press("PERIOD")
+        viewer.tick(1 / 60)
+        group = next(iter(viewer.world.store))
+        assert group.count == 11 and np.all(group.clip == 1)
     finally:
         viewer.close()
