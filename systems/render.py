@@ -338,7 +338,8 @@ class RenderSystem:
                 look.show_weights_of(self._look(group).selected_joint(overlays))
             materials = group.model.materials
             for mesh, buffer in look.meshes:
-                skinned = len(mesh.bone_joints) > 0
+                # a palette row holds 4 texels per matrix: past the texture size, draw rigid
+                skinned = 0 < len(mesh.bone_joints) < self.palette.max_size // 4
                 program["color"] = materials[mesh.material_index].diffuse \
                     if 0 <= mesh.material_index < len(materials) else MESH_COLOR
                 texture = look.texture_for(mesh)
