@@ -14,12 +14,21 @@ from numba import njit
 
 from game.clip_library import UNEVEN, UNIFORM, AnimatedTracks
 
+# Fast-math without the "no NaN / no inf" assumptions: contraction and
+# reassociation let LLVM fuse and vectorise; results differ by rounding only.
+FASTMATH = {"contract", "reassoc", "nsz", "arcp", "afn"}
+# A time this close (in key steps) below a key counts as on it: the pair
+# starting there is used (u = 0), as the reference's time check does, so a
+# key is returned as stored, not as the negated end of the previous pair.
+ON_KEY = 1e-9
+
 
 @njit(cache=True, inline="always")
 def _locate(tc, k, first, last, inv_step, start, hi, mode, times):
     """Key index i (pair i, i+1) and fraction u in [0, 1] of track k at time tc.
 
-    Uniform tracks (keys exactly on a grid) need no key times at all; evenly
+    Uniform tracks (keys exactly on a grid) need no key times at all (a time
+    within ON_KEY steps of a key is on it); evenly
     spaced ones take the arithmetic index and correct it by one step either
     way; uneven ones binary-search.  Times outside the keys clamp.
     """
@@ -27,7 +36,7 @@ def _locate(tc, k, first, last, inv_step, start, hi, mode, times):
     lo_i, hi_i = start[k], hi[k]
     x = (t - first[k]) * inv_step[k]
     if mode[k] == UNIFORM:
-        n = int(x)
+        n = int(x + ON_KEY)
         if n > hi_i - lo_i:
             n = hi_i - lo_i
         return lo_i + n, min(max(x - n, 0.0), 1.0)
@@ -52,9 +61,6 @@ def _locate(tc, k, first, last, inv_step, start, hi, mode, times):
     return i, u
 
 
-# Fast-math without the "no NaN / no inf" assumptions: contraction and
-# reassociation let LLVM fuse and vectorise; results differ by rounding only.
-FASTMATH = {"contract", "reassoc", "nsz", "arcp", "afn"}
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -106,7 +112,7 @@ def sample_rotations(seconds, joints, first, last, inv_step, start, hi, mode, ti
             f, l, inv, lo, top = first[k], last[k], inv_step[k], start[k], hi[k] - start[k]
             for c in range(n):
                 x = (min(max(seconds[c], f), l) - f) * inv
-                step = min(int(x), top)
+                step = min(int(x + ON_KEY), top)
                 u_typed[0] = min(max(x - step, 0.0), 1.0)
                 _slerp_into(flat, c * count + j, packed, lo + step, u_typed[0], coef)
         else:
@@ -135,7 +141,7 @@ def sample_rotations_aligned(seconds, joints, first, last, inv_step, top, frames
     u_typed = np.empty(1, out.dtype)
     for c in range(n):
         x = (min(max(seconds[c], first), last) - first) * inv_step
-        step = min(int(x), top)
+        step = min(int(x + ON_KEY), top)
         u_typed[0] = min(max(x - step, 0.0), 1.0)
         v = u_typed[0]
         rv = one - v
@@ -169,7 +175,7 @@ def sample_vectors_aligned(seconds, width, joints, first, last, inv_step, top, f
     u_typed = np.empty(1, out.dtype)
     for c in range(n):
         x = (min(max(seconds[c], first), last) - first) * inv_step
-        step = min(int(x), top)
+        step = min(int(x + ON_KEY), top)
         u_typed[0] = min(max(x - step, 0.0), 1.0)
         v = u_typed[0]
         fa, fb = frames[step], frames[step + 1]

@@ -249,3 +249,18 @@ def test_aligned_and_per_track_kernels_agree_on_the_cmu_clip():
     moved = np.zeros(shape + (3,))
     kernels.sample_vectors_aligned(seconds, 3, *kernels._aligned_args(tracks_t), moved)
     assert np.abs(moved[:, tracks_t.joints] - t[:, tracks_t.joints]).max() < 1e-4 * np.abs(t).max()
+
+
+def test_at_key_times_the_kernels_return_the_keys_as_stored():
+    """On a key the aligned kernel gives that key itself, not the negated end
+    of the pair before it (same rotation, but the inspector shows the sign)."""
+    import os
+    from game.loader import load_model
+    model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
+    library = ClipLibrary(model)
+    tracks = library.animated[0][1]
+    seconds = tracks.times[tracks.start[0] + 1:tracks.hi[0] + 1].copy()     # interior keys
+    out = np.zeros((len(seconds), model.skeleton.count, 4))
+    kernels.sample_rotations_aligned(seconds, *kernels._aligned_args(tracks), out)
+    _, q, _ = library.sample(0, seconds)
+    assert np.abs(out[:, tracks.joints] - q[:, tracks.joints]).max() < 1e-9
