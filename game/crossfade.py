@@ -25,7 +25,10 @@ def begin(group: CharacterGroup, duration: float) -> np.ndarray:
     """Rows whose clip changed since the last step (before the animation
     system's advance re-anchors them) start a fade from their current
     local pose; returns those rows."""
-    rows = np.flatnonzero((group.clip != group.anchor_clip) & (group.anchor_clip >= 0))
+    changed = group.clip != group.anchor_clip
+    if not changed.any():                                # the usual step: nothing to do
+        return np.zeros(0, np.int64)
+    rows = np.flatnonzero(changed & (group.anchor_clip >= 0))
     if duration <= 0:                                    # a cut, also ending a fade under way
         group.fade_duration[rows] = group.fade_elapsed[rows] = 0.0
         return rows[:0]
@@ -51,9 +54,10 @@ def weight(elapsed, duration):
 def apply(group: CharacterGroup, dt: float) -> np.ndarray:
     """Advance every fading row by ``dt`` and blend its freshly sampled
     local pose with the kept one (in place); returns the fading rows."""
-    rows = np.flatnonzero(group.fade_elapsed < group.fade_duration)
-    if len(rows) == 0:
-        return rows
+    fading = group.fade_elapsed < group.fade_duration
+    if not fading.any():
+        return np.zeros(0, np.int64)
+    rows = np.flatnonzero(fading)
     group.fade_elapsed[rows] += max(float(dt), 0.0)
     w = weight(group.fade_elapsed[rows], group.fade_duration[rows]).astype(group.local_t.dtype)
     wv = w[:, None, None]
