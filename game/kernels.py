@@ -24,22 +24,30 @@ ON_KEY = 1e-9
 
 
 @njit(cache=True, inline="always")
+def _grid_step(tc, first, last, inv_step, top):
+    """Pair index (from the track's first key) and fraction u in [0, 1] at time
+    tc on a uniform key grid of ``top + 2`` keys from ``first`` to ``last``:
+    no key times needed; a time within ON_KEY steps below a key is on it."""
+    x = (min(max(tc, first), last) - first) * inv_step
+    step = min(int(x + ON_KEY), top)
+    return step, min(max(x - step, 0.0), 1.0)
+
+
+@njit(cache=True, inline="always")
 def _locate(tc, k, first, last, inv_step, start, hi, mode, times):
     """Key index i (pair i, i+1) and fraction u in [0, 1] of track k at time tc.
 
-    Uniform tracks (keys exactly on a grid) need no key times at all (a time
-    within ON_KEY steps of a key is on it); evenly
+    Uniform tracks (keys exactly on a grid) need no key times at all
+    (:func:`_grid_step`); evenly
     spaced ones take the arithmetic index and correct it by one step either
     way; uneven ones binary-search.  Times outside the keys clamp.
     """
-    t = min(max(tc, first[k]), last[k])
     lo_i, hi_i = start[k], hi[k]
-    x = (t - first[k]) * inv_step[k]
     if mode[k] == UNIFORM:
-        n = int(x + ON_KEY)
-        if n > hi_i - lo_i:
-            n = hi_i - lo_i
-        return lo_i + n, min(max(x - n, 0.0), 1.0)
+        n, u = _grid_step(tc, first[k], last[k], inv_step[k], hi_i - lo_i)
+        return lo_i + n, u
+    t = min(max(tc, first[k]), last[k])
+    x = (t - first[k]) * inv_step[k]
     if mode[k] == UNEVEN:
         a, b = lo_i, hi_i + 1              # last index with times <= t, in [lo, hi]
         while a < b:
@@ -111,9 +119,7 @@ def sample_rotations(seconds, joints, first, last, inv_step, start, hi, mode, ti
         if mode[k] == UNIFORM:             # branch-free inner loop
             f, l, inv, lo, top = first[k], last[k], inv_step[k], start[k], hi[k] - start[k]
             for c in range(n):
-                x = (min(max(seconds[c], f), l) - f) * inv
-                step = min(int(x + ON_KEY), top)
-                u_typed[0] = min(max(x - step, 0.0), 1.0)
+                step, u_typed[0] = _grid_step(seconds[c], f, l, inv, top)
                 _slerp_into(flat, c * count + j, packed, lo + step, u_typed[0], coef)
         else:
             for c in range(n):
@@ -140,9 +146,7 @@ def sample_rotations_aligned(seconds, joints, first, last, inv_step, top, frames
     buffer = np.empty((4, tracks), out.dtype)
     u_typed = np.empty(1, out.dtype)
     for c in range(n):
-        x = (min(max(seconds[c], first), last) - first) * inv_step
-        step = min(int(x + ON_KEY), top)
-        u_typed[0] = min(max(x - step, 0.0), 1.0)
+        step, u_typed[0] = _grid_step(seconds[c], first, last, inv_step, top)
         v = u_typed[0]
         rv = one - v
         fa, fb = frames[step], frames[step + 1]
@@ -174,9 +178,7 @@ def sample_vectors_aligned(seconds, width, joints, first, last, inv_step, top, f
     flat = out.reshape(n * count, width)
     u_typed = np.empty(1, out.dtype)
     for c in range(n):
-        x = (min(max(seconds[c], first), last) - first) * inv_step
-        step = min(int(x + ON_KEY), top)
-        u_typed[0] = min(max(x - step, 0.0), 1.0)
+        step, u_typed[0] = _grid_step(seconds[c], first, last, inv_step, top)
         v = u_typed[0]
         fa, fb = frames[step], frames[step + 1]
         for k in range(tracks):
