@@ -109,13 +109,18 @@ def move(cam: Camera, held, dt: float) -> None:
         cam.position = np.asarray(cam.position, dtype=np.float64) + step
 
 
-def look(cam: Camera, dx: float, dy: float) -> None:
-    """Turn ``cam`` by a mouse motion of (dx, dy) pixels (x right, y up)."""
+def _turn(cam: Camera, dx: float, dy: float, rate: float) -> None:
+    """Yaw and pitch ``cam`` by (dx, dy) pixels at ``rate`` radians per pixel
+    (x right, y up; pitch clamped; non-finite motion ignored)."""
     if not (math.isfinite(dx) and math.isfinite(dy)):
         return
-    rate = cam.look_radians_per_pixel
     cam.yaw = math.remainder(cam.yaw - dx * rate, 2.0 * math.pi)
     cam.pitch = camera_math.clamp_pitch(cam.pitch + dy * rate)
+
+
+def look(cam: Camera, dx: float, dy: float) -> None:
+    """Turn ``cam`` by a mouse motion of (dx, dy) pixels (x right, y up)."""
+    _turn(cam, dx, dy, cam.look_radians_per_pixel)
 
 
 def apply_presses(cam: Camera, pressed, aspect: float) -> None:
@@ -132,11 +137,7 @@ def apply_presses(cam: Camera, pressed, aspect: float) -> None:
 
 def orbit(cam: Camera, dx: float, dy: float) -> None:
     """Turn the eye around the target by a drag of (dx, dy) pixels (x right, y up)."""
-    if not (math.isfinite(dx) and math.isfinite(dy)):
-        return
-    rate = cam.orbit_radians_per_pixel
-    cam.yaw = math.remainder(cam.yaw - dx * rate, 2.0 * math.pi)
-    cam.pitch = camera_math.clamp_pitch(cam.pitch + dy * rate)
+    _turn(cam, dx, dy, cam.orbit_radians_per_pixel)
 
 
 def orbit_keys(cam: Camera, held, dt: float) -> None:
