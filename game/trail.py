@@ -53,8 +53,10 @@ def fade(offsets: np.ndarray, span: float) -> np.ndarray:
 
 class TrailSampler:
     """Reusable trail sampling for one model: keeps its private group and
-    the last result (recomputed only when an input changes; ``seconds`` is
-    compared rounded to ``1e-6`` s)."""
+    the last sampling, every joint's positions (recomputed only when an input
+    but the joint changes, so trails of several joints at one time, such as
+    a joint and the root for root motion in place, sample once; ``seconds``
+    is compared rounded to ``1e-6`` s)."""
 
     def __init__(self, model: Model, library: ClipLibrary | None = None):
         self.model = model
@@ -63,6 +65,7 @@ class TrailSampler:
         self.group = CharacterGroup(model, self.library)
         self._key = None
         self._result = None
+        self._joints: dict = {}      # joint -> its (points, alpha, future) of ``_result``
 
     def _rows(self, count: int) -> CharacterGroup:
         if self.group.count != count:
@@ -80,14 +83,19 @@ class TrailSampler:
         swap the two sides.  ``placement`` is the character's 4x4 (None:
         identity).  The arrays are shared with the cache: do not modify them."""
         placement = np.eye(4) if placement is None else np.asarray(placement, np.float64)
-        key = (int(clip), round(float(seconds), 6), int(joint), float(span), int(samples), bool(loop),
+        key = (int(clip), round(float(seconds), 6), float(span), int(samples), bool(loop),
                placement.tobytes())
         if key != self._key:
-            self._result = self._compute(int(clip), float(seconds), int(joint), placement, span, samples, loop)
-            self._key = key
-        return self._result
+            self._result = self._compute(int(clip), float(seconds), placement, span, samples, loop)
+            self._key, self._joints = key, {}
+        joint = int(joint)
+        if joint not in self._joints:
+            positions, alpha, future = self._result
+            self._joints[joint] = (positions[:, joint], alpha, future)
+        return self._joints[joint]
 
-    def _compute(self, clip, seconds, joint, placement, span, samples, loop):
+    def _compute(self, clip, seconds, placement, span, samples, loop):
+        """(positions (n, J, 3) of every joint, alpha, future) at the trail's times."""
         from systems import animation, hierarchy
         duration = float(self.library.durations[clip])
         times, offsets = sample_times(seconds, duration, span, samples, loop)
@@ -97,8 +105,8 @@ class TrailSampler:
         group.placement[:] = placement
         animation.sample(group)
         hierarchy.propagate(group)
-        points = group.world[:, joint, :3, 3].astype(np.float64)
-        return points, fade(offsets, span), offsets > 0
+        positions = group.world[:, :, :3, 3].astype(np.float64)
+        return positions, fade(offsets, span), offsets > 0
 
 
 def trail_points(model: Model, library: ClipLibrary, clip: int, seconds: float, joint: int,
