@@ -305,9 +305,8 @@ class Viewer:
             store = self.world.store
             lines.append(f"camera {self.camera.mode} (C)   crossfade {store.crossfade:g} s (O)   "
                          f"root motion {'in place' if store.in_place else 'on'} (Y)")
-            visible = self.model.skeleton.visible_indices()
-            if len(visible) and self.overlays.weights:
-                joint = int(visible[self.overlays.selected % len(visible)])
+            joint = self.ui.selected_joint()
+            if joint >= 0 and self.overlays.weights:
                 lines.append(f"selected joint: {self.model.skeleton.names[joint]}")
         lines.append("H: help")
         return "\n".join(lines)
