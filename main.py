@@ -1,7 +1,7 @@
 """Skeletal animation viewer: the one entry point.  See README.md."""
 import sys
 
-from game.cli import main
+from game.app.cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -30,10 +30,10 @@ import run_corpus   # noqa: E402
 def drop_all(paths: list[str], log=print) -> dict[str, list[str]]:
     """Drop each path on one offscreen viewer; return {outcome: [paths]}."""
     import numpy as np
-    from game import screenshot
+    from game.app import screenshot
     window = screenshot.offscreen_window(320, 240)
-    from game.viewer import Viewer
-    from systems.render import RenderSystem
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
     viewer = Viewer(os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh"), synchronous=True)
     renderer = RenderSystem(viewer.world.store)
     outcome: dict[str, list[str]] = {"replaced": [], "error shown": [], "broken": []}

@@ -4,7 +4,7 @@
     python scripts/long_session.py [--minutes M] [--loads N] [--model PATH] [--render]
                                    [--reverse-minutes R] [--pose-every K]
 
-1. Playback soak: a synchronous :class:`game.viewer.Viewer` on the model,
+1. Playback soak: a synchronous :class:`game.app.viewer.Viewer` on the model,
    ``tick(1/60)`` for M simulated minutes (default 60: 216,000 ticks, each
    running 2 fixed steps of ``STEP = 1/120`` s).  After every tick:
 
@@ -106,7 +106,7 @@ def import_mappings() -> int:
 
 def shm_import_files() -> list[str]:
     """Every viewer-import-* file in the import worker's shared directory (any process's)."""
-    from game import import_worker
+    from game.io import import_worker
     folder = import_worker._shared_dir()
     return sorted(os.path.join(folder, n) for n in os.listdir(folder) if n.startswith("viewer-import-"))
 
@@ -124,7 +124,7 @@ class ImportFiles:
 def recording_import_files():
     """Watch the files the import worker hands to this process (so leftovers
     can be told apart from other processes' imports in /dev/shm)."""
-    from game import import_worker
+    from game.io import import_worker
     files = ImportFiles()
     original = import_worker._import
 
@@ -184,8 +184,8 @@ class PlaybackResult:
 
 def playback_soak(path: str, minutes: float, pose_every: int = 60, progress=None) -> PlaybackResult:
     """``minutes`` of simulated playback at speed 1.0 in loop mode (see the module doc)."""
-    from game.viewer import STEP, Viewer
-    from systems.playback_control import frame_number
+    from game.app.viewer import STEP, Viewer
+    from systems.control.playback_control import frame_number
     ticks = int(round(minutes * TICKS_PER_MINUTE))
     viewer = Viewer(path, synchronous=True)
     try:
@@ -264,8 +264,8 @@ class ReverseResult:
 
 def reverse_soak(path: str, minutes: float, pose_every: int = 60) -> ReverseResult:
     """Speed -1.25 through the keys, L/END/HOME on a schedule; range invariants every tick."""
-    from game.viewer import STEP, Viewer
-    from systems.playback_control import frame_number
+    from game.app.viewer import STEP, Viewer
+    from systems.control.playback_control import frame_number
     ticks = int(round(minutes * TICKS_PER_MINUTE))
     viewer = Viewer(path, synchronous=True)
     try:
@@ -364,9 +364,9 @@ def measure(renderer_window=None) -> dict:
 
 def cycle_world(path: str) -> None:
     """Load through the worker, spawn in a new World, one step, despawn, close."""
-    from game.loader import load_model
-    from game.viewer import STEP
-    from game.world import World
+    from game.io.loader import load_model
+    from game.app.viewer import STEP
+    from game.app.world import World
     model = load_model(path)
     world = World()
     try:
@@ -386,7 +386,7 @@ def load_cycles(path: str, cycles: int, via: str = "world", every: int | None = 
                 window=None, progress=None) -> CycleResult:
     """``cycles`` load/unload cycles ``via`` "world" or "viewer" (see the module doc),
     measured every ``every`` cycles after the first ``every`` (the warm-up)."""
-    from game.viewer import Viewer
+    from game.app.viewer import Viewer
     every = every or max(1, cycles // 10)
     result = CycleResult(via=via, cycles=cycles)
     viewer = renderer = None
@@ -397,7 +397,7 @@ def load_cycles(path: str, cycles: int, via: str = "world", every: int | None = 
                 viewer._future.result(timeout=120)
                 viewer.tick(0.0)
                 if window is not None:
-                    from systems.render import RenderSystem
+                    from systems.render.render import RenderSystem
                     window.switch_to()
                     renderer = RenderSystem(viewer.world.store)
                     viewer.overlays.names = viewer.overlays.axes = True
@@ -483,7 +483,7 @@ def _run(args, reverse_minutes: float, failures: list[str]) -> None:
 
 
 def _playback(args, failures: list[str]) -> None:
-    from game.viewer import STEP
+    from game.app.viewer import STEP
     print(f"\n== playback soak: {args.minutes:g} simulated minutes at speed 1.0, tick({TICK!r}) "
           f"x {int(round(args.minutes * TICKS_PER_MINUTE))}")
     every_row = max(1, int(args.minutes) // 12)
@@ -546,7 +546,7 @@ def _reverse(args, reverse_minutes: float, failures: list[str]) -> None:
 def _loads(args, failures: list[str]) -> None:
     window = None
     if args.render:
-        from game import screenshot
+        from game.app import screenshot
         window = screenshot.offscreen_window(*SIZE)
     try:
         for via in ("world", "viewer"):

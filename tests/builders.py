@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from game import vqs
-from game.model import Clip, Model, Skeleton, TrackSet
+from game.core import vqs
+from game.core.model import Clip, Model, Skeleton, TrackSet
 
 
 def skeleton(parents, translations, rotations=None, scales=None, names=None, root_base=None):

@@ -20,7 +20,7 @@ def models():
 @pytest.fixture
 def world():
     """A fresh, uniquely named esper world with the real systems."""
-    from game.world import World
+    from game.app.world import World
     w = World()
     yield w
     w.close()
@@ -29,7 +29,7 @@ def world():
 @pytest.fixture
 def reference_world():
     """A fresh world running the plain numpy systems."""
-    from game.world import World
+    from game.app.world import World
     w = World(reference=True)
     yield w
     w.close()
@@ -37,7 +37,7 @@ def reference_world():
 
 @pytest.fixture(scope="session", autouse=True)
 def _model_cache_in_a_temporary_folder(tmp_path_factory):
-    """The model cache (game/model_cache.py) of every test and of every
+    """The model cache (game/io/model_cache.py) of every test and of every
     process a test starts lives in a per-session temporary folder, never in
     the user's own cache."""
     with pytest.MonkeyPatch.context() as patch:

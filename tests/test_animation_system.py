@@ -16,10 +16,9 @@ import numpy as np
 import pytest
 
 import builders
-from game import kernels
-from game.clip_library import ClipLibrary
-from systems import animation
-
+from game.anim import kernels
+from game.anim.clip_library import ClipLibrary
+from systems.animation import animation
 Q0 = builders.axis_angle([0, 0, 1], 0)
 Q90 = builders.axis_angle([0, 0, 1], 90)
 
@@ -104,7 +103,7 @@ def test_uneven_keys_use_search():
 
 def spawn(world, seconds, speed=1.0, loop=True, playing=True):
     character = world.spawn(make_model(), seconds=seconds, speed=speed, loop=loop)
-    from components.playback import Playback
+    from components.character.playback import Playback
     import esper
     playback = esper.component_for_entity(character, Playback)
     playback.playing = playing
@@ -146,9 +145,9 @@ def test_outputs_poisoned_before_each_step_are_all_written(world):
 
 
 def test_sampled_values_through_the_world(world):
-    from components.transform import Transform
+    from components.character.transform import Transform
     import esper
-    from components.playback import Character
+    from components.character.playback import Character
     playback = spawn(world, 0.75, playing=False)
     world.step(0.0)
     character = next(e for e, _ in esper.get_component(Character))
@@ -172,14 +171,14 @@ def test_mixed_clips_in_one_group(world):
 
 def test_animation_runs_before_hierarchy(world):
     assert world.system_order() == ["AnimationSystem", "HierarchySystem"]
-    from systems import hierarchy
+    from systems.animation import hierarchy
     assert animation.PRIORITY > hierarchy.PRIORITY
 
 
 def test_numpy_and_kernel_agree_on_a_real_file_with_uneven_tracks(models):
     """BCN_Epileptic.X mixes uneven and single-key tracks of the same kind."""
     import os
-    from game.loader import load_model
+    from game.io.loader import load_model
     model = load_model(os.path.join(models, "X/BCN_Epileptic.X"))
     library = ClipLibrary.for_model(model)
     assert any(t.uneven.any() for t in library.animated[0])
@@ -200,7 +199,7 @@ def test_numpy_and_kernel_agree_on_a_real_file_with_uneven_tracks(models):
 def test_compiled_advance_matches_the_numpy_advance():
     """Random speeds (incl. negative and zero), loop and clamp, pauses, seeks
     and clip switches: the kernel's clock is the numpy clock, step for step."""
-    from game.pose_store import CharacterGroup
+    from game.anim.pose_store import CharacterGroup
     model = make_model()
     library = ClipLibrary(model)
     rng = np.random.default_rng(5)
@@ -230,7 +229,7 @@ def test_aligned_and_per_track_kernels_agree_on_the_cmu_clip():
     """01_01.bvh's tracks share one uniform grid, so the frame-major kernels
     run; the per-track kernels and the numpy sampler give the same poses."""
     import os
-    from game.loader import load_model
+    from game.io.loader import load_model
     model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
     library = ClipLibrary(model)
     tracks_t, tracks_q, _ = library.animated[0]
@@ -255,7 +254,7 @@ def test_at_key_times_the_kernels_return_the_keys_as_stored():
     """On a key the aligned kernel gives that key itself, not the negated end
     of the pair before it (same rotation, but the inspector shows the sign)."""
     import os
-    from game.loader import load_model
+    from game.io.loader import load_model
     model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
     library = ClipLibrary(model)
     tracks = library.animated[0][1]

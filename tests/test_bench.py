@@ -9,9 +9,9 @@ import esper
 import numpy as np
 import pytest
 
-from game import bench_naive
-from game.loader import load_model
-from game.world import World
+from game.bench import naive as bench_naive
+from game.io.loader import load_model
+from game.app.world import World
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -42,7 +42,7 @@ def test_naive_baseline_matches_the_systems():
 
 
 def test_crowd_json_command():
-    out = subprocess.run([sys.executable, "-m", "game.bench", "crowd", "--characters", "3",
+    out = subprocess.run([sys.executable, "-m", "game.bench.runner", "crowd", "--characters", "3",
                           "--frames", "2", "--json", BVH], capture_output=True, text=True,
                          cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr

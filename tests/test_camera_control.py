@@ -15,11 +15,11 @@ import esper
 import numpy as np
 import pytest
 
-from components.camera import Camera
-from components.input_state import InputState
-from game import camera_math as cm
-from systems import camera_control
-from systems.camera_control import CameraControlSystem
+from components.view.camera import Camera
+from components.view.input_state import InputState
+from game.ui import camera_math as cm
+from systems.control import camera_control
+from systems.control.camera_control import CameraControlSystem
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 START = [1.0, 2.0, 3.0]
@@ -773,7 +773,7 @@ def test_priority_runs_before_animation_and_hierarchy():
 
 
 def test_no_window_or_gl_import():
-    code = ("import sys; import game.camera_math, systems.camera_control; "
+    code = ("import sys; import game.ui.camera_math, systems.control.camera_control; "
             "bad = [m for m in sys.modules if m.split('.')[0] in ('pyglet', 'OpenGL', 'moderngl')]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)

@@ -58,7 +58,7 @@ def test_info_lists_no_flips_for_a_clean_clip():
 
 def test_info_imports_no_gl_and_no_kernels(models):
     code = ("import sys; sys.argv=['main.py', %r, '--info']; sys.path.insert(0, %r);"
-            "from game.cli import main; main();"
+            "from game.app.cli import main; main();"
             "bad=[m for m in sys.modules if m.startswith(('pyglet','numba','OpenGL'))];"
             "print('IMPORTED', bad)") % (os.path.join(models, "FBX/huesitos.fbx"), ROOT)
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
@@ -188,7 +188,7 @@ def test_window_without_a_display_is_one_clear_line():
 
 
 def test_control_bytes_from_a_broken_file_are_escaped():
-    from game.errors import ModelError
+    from game.core.errors import ModelError
     assert str(ModelError("x.bvh", "unexpected token '\x1e' at\nline 3")) == \
         "x.bvh: unexpected token '\\x1e' at\\x0aline 3"
 

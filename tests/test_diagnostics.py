@@ -6,8 +6,8 @@ import pytest
 
 import builders
 from builders import axis_angle
-from game import diagnostics, vqs
-
+from game.analysis import diagnostics
+from game.core import vqs
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ASSETS = os.path.join(ROOT, "assets", "models")
 Z = (0, 0, 1)
@@ -158,7 +158,7 @@ def test_long_clip_matches_the_reference():
 
 @pytest.fixture(scope="module")
 def mocap():
-    from game.loader import load_model
+    from game.io.loader import load_model
     return {name: load_model(path) for name, path in [
         ("01_01", os.path.join(ASSETS, "01_01.bvh")),
         ("Boxing_Toes", os.path.join(ASSETS, "Boxing_Toes.bvh")),

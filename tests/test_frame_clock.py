@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from game.frame_clock import FixedStepper
+from game.app.frame_clock import FixedStepper
 
 
 def test_steps_accumulate_exactly():

@@ -22,11 +22,10 @@ import numpy as np
 import pytest
 
 import builders
-from components.hierarchy import Joint
-from components.transform import WorldTransform
-from game import vqs
-from systems import hierarchy
-
+from components.character.joint import Joint
+from components.character.transform import WorldTransform
+from game.core import vqs
+from systems.animation import hierarchy
 RZ = builders.axis_angle([0, 0, 1], 90)
 RX = builders.axis_angle([1, 0, 0], 90)
 ID = [1.0, 0, 0, 0]
@@ -47,7 +46,7 @@ def world_positions(world):
 
 @pytest.mark.parametrize("reference", [False, True], ids=["kernel", "numpy"])
 def test_world_positions_on_paper(reference):
-    from game.world import World
+    from game.app.world import World
     w = World(reference=reference)
     try:
         w.spawn(make_model())
@@ -96,7 +95,7 @@ def test_matches_recursive_composition_of_vqs():
         for k in reversed(chain):
             acc = vqs.compose(acc, (t[k], q[k], s[k]))
         expected.append(acc[0])
-    from game.world import World
+    from game.app.world import World
     for reference in (False, True):
         w = World(reference=reference)
         try:
@@ -127,8 +126,8 @@ def test_world_transform_component_reads_current_values(world):
     character = world.spawn(make_model())
     world.step(0.0)
     group = next(iter(world.store))
-    from components.transform import Transform
-    from components.playback import Character
+    from components.character.transform import Transform
+    from components.character.playback import Character
     joints = esper.component_for_entity(character, Character).joints
     esper.component_for_entity(joints[0], Transform).translation = [0, 0, 0]
     hierarchy.propagate(group)

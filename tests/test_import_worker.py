@@ -5,8 +5,8 @@ import signal
 
 import pytest
 
-from game.errors import ModelError
-from game.import_worker import ImportWorker
+from game.core.errors import ModelError
+from game.io.import_worker import ImportWorker
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -89,7 +89,7 @@ def test_file_errors_pass_through(worker, tmp_path):
 def test_hand_over_files_of_dead_workers_are_removed(tmp_path):
     """A viewer killed between the worker's reply and reading it leaves a
     file in /dev/shm; the next worker removes those of dead writers."""
-    from game import import_worker
+    from game.io import import_worker
     folder = import_worker._shared_dir()
     stale = os.path.join(folder, f"{import_worker._PREFIX}999999999-test")
     with open(stale, "wb") as handle:

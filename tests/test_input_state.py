@@ -1,15 +1,15 @@
 """InputState recording (keys with Ctrl, drags, wheel, clicks) and the
-window's handlers in game/app.py, driven by a fake window and viewer.
+window's handlers in game/app/window.py, driven by a fake window and viewer.
 
 Positions are framebuffer pixels, deltas window pixels (see the
-components/input_state.py docstring).  The handler tests import pyglet
+components/view/input_state.py docstring).  The handler tests import pyglet
 headless (EGL), as the offscreen render tests do; no window is opened.
 """
 import math
 
 import pytest
 
-from components.input_state import CLICK_SLOP_PIXELS, InputState, bare_key, key_with_modifiers
+from components.view.input_state import CLICK_SLOP_PIXELS, InputState, bare_key, key_with_modifiers
 
 
 # --- keys -------------------------------------------------------------------
@@ -139,9 +139,9 @@ def test_release_all_forgets_buttons_but_keeps_finished_events():
 
 @pytest.fixture(scope="module")
 def app():
-    from game import screenshot
+    from game.app import screenshot
     screenshot._headless_pyglet()
-    from game import app as module
+    from game.app import window as module
     return module
 
 

@@ -7,10 +7,11 @@ import pytest
 
 import builders
 from builders import axis_angle
-from game import inspector, vqs
-from game.clip_library import ClipLibrary
-from game.inspector import euler_xyz_from_quat, navigate, navigate_selected, quat_from_euler_xyz
-from game.pose_store import CharacterGroup
+from game.ui import inspector
+from game.core import vqs
+from game.anim.clip_library import ClipLibrary
+from game.ui.inspector import euler_xyz_from_quat, navigate, navigate_selected, quat_from_euler_xyz
+from game.anim.pose_store import CharacterGroup
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -139,7 +140,7 @@ def test_navigate_edge_cases(tree_skeleton):
 
 def posed(model, clip, seconds):
     """One character at ``seconds``, sampled and propagated (as the systems do)."""
-    from systems import animation, hierarchy
+    from systems.animation import animation, hierarchy
     group = CharacterGroup(model, ClipLibrary.for_model(model))
     group.add(clip, seconds, playing=False, loop=False)
     animation.sample(group)
@@ -162,7 +163,7 @@ def chained_world(model, group, joint):
 
 @pytest.fixture(scope="module")
 def mocap():
-    from game.loader import load_model
+    from game.io.loader import load_model
     return load_model(BVH)
 
 
@@ -251,7 +252,7 @@ def test_world_decomposition_with_scale_and_non_uniform_warning():
 @pytest.fixture(scope="module")
 def pivots(tmp_path_factory):
     import fbx_fixture
-    from game.loader import load_model
+    from game.io.loader import load_model
     path = tmp_path_factory.mktemp("fbx") / "pivots.fbx"
     fbx_fixture.write_pivot_fbx(str(path))
     return load_model(str(path))
@@ -276,7 +277,7 @@ def test_hidden_helpers_are_folded_into_the_visible_joint(pivots):
 
 
 def test_float32_poses_as_in_the_viewer(mocap):
-    from systems import animation, hierarchy
+    from systems.animation import animation, hierarchy
     library = ClipLibrary.for_model(mocap)
     joint = mocap.skeleton.names.index("LeftForeArm")
     exact = inspector.inspect_character(posed(mocap, 0, 1.0), 0, joint)

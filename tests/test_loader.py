@@ -4,10 +4,12 @@ import os
 import numpy as np
 import pytest
 
-from game import assimp_abi, vqs
-from game.errors import ModelError
-from game.loader import load_model
-from game.pose_export import export_poses
+from game.io import assimp_abi
+
+from game.core import vqs
+from game.core.errors import ModelError
+from game.io.loader import load_model
+from game.analysis.pose_export import export_poses
 
 PAPER_BVH = """HIERARCHY
 ROOT Hips
@@ -116,8 +118,8 @@ def test_animated_files_load_and_animate(models, name, joints, duration, animate
 def test_sign_flips_in_real_mocap_take_the_short_way(models):
     """01_01.bvh has consecutive rotation keys with opposite signs; halfway
     between them the joint is halfway in angle, not spun the long way."""
-    from game.clip_library import ClipLibrary
-    from game import diagnostics
+    from game.anim.clip_library import ClipLibrary
+    from game.analysis import diagnostics
     model = load_model(os.path.join(models, "BVH/01_01.bvh"))
     clip = model.clips[0]
     flips = diagnostics.sign_flips(clip)
@@ -153,7 +155,7 @@ def test_rest_pose_matches_offset_matrices(models, name):
     it is not), world(bone) @ offset(bone) is the mesh node's transform: an
     independent check of the rest transforms and the scene above the skeleton."""
     model = load_model(os.path.join(models, name))
-    from game.world import World
+    from game.app.world import World
     w = World()
     try:
         w.spawn(model, clip=len(model.clips))          # the rest pose
@@ -206,7 +208,7 @@ def test_zero_ticks_per_second_means_25(models):
     clip = model.clips[0]
     assert clip.ticks_per_second_defaulted and clip.ticks_per_second == 25.0
     assert clip.duration == pytest.approx(7.24)
-    from game.info import describe
+    from game.analysis.info import describe
     assert "25 ticks/s (file said 0; default used)" in describe(model)
 
 
@@ -219,7 +221,7 @@ def test_materials_give_the_diffuse_colour(models):
 
 
 def test_info_counts_vertices_with_more_than_four_weights(models):
-    from game.info import describe
+    from game.analysis.info import describe
     text = describe(load_model(os.path.join(models, "FBX/animation_with_skeleton.fbx")))
     assert "2883 vertices have more than 4 weights" in text
 

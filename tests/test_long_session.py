@@ -13,8 +13,8 @@ import tracemalloc
 
 import pytest
 
-from game.viewer import STEP, Viewer
-from systems.playback_control import frame_number
+from game.app.viewer import STEP, Viewer
+from systems.control.playback_control import frame_number
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MODELS = os.path.join(ROOT, "assets", "models")
@@ -141,7 +141,7 @@ def test_a_model_with_meshes_loads_forty_times_without_leaks(tracing):
 
 @pytest.fixture(scope="module")
 def window():
-    from game import screenshot
+    from game.app import screenshot
     win = screenshot.offscreen_window(*long_session.SIZE)   # ModelError with the reason -> test error
     yield win
     win.close()

@@ -1,4 +1,4 @@
-"""The model cache (game/model_cache.py) on real files, without a window.
+"""The model cache (game/io/model_cache.py) on real files, without a window.
 
 Every load here is real: the first open of a file goes through the import
 worker (counted by wrapping ``ImportWorker.request``, which still runs), the
@@ -13,11 +13,11 @@ import struct
 import numpy as np
 import pytest
 
-from game import import_worker, model_cache
-from game import model as model_module
-from game.clip_library import ClipLibrary
-from game.errors import ModelError
-from game.loader import load_model
+from game.io import import_worker, model_cache
+from game.core import model as model_module
+from game.anim.clip_library import ClipLibrary
+from game.core.errors import ModelError
+from game.io.loader import load_model
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -406,10 +406,10 @@ def test_textures_follow_the_copy_or_rebuild_when_gone(models, cache_dir, import
 # ---------------------------------------------------------------- the benchmark
 
 def test_the_reopen_benchmark_runs_and_prints_its_verdict(capsys):
-    from game import bench_reopen
+    from game.bench import reopen as bench_reopen
     assert bench_reopen.main([BVH, "--runs", "1"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("command: python -m game.bench_reopen ")
+    assert out.startswith("command: python -m game.bench reopen ")
     for figure in ("assimp bare aiImportFile", "cache off", "first open (cache empty)",
                    "second open (cache warm)", "assimp's import:"):
         assert figure in out

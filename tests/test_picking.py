@@ -1,4 +1,4 @@
-"""Joint picking: game.picking.pick_joint over synthetic cameras and a real model.
+"""Joint picking: game.ui.picking.pick_joint over synthetic cameras and a real model.
 
 The synthetic camera sits at the origin looking along -Z (yaw 0, pitch 0),
 fov 90° vertically, near 0.1, far 100, on an 800 x 400 framebuffer at
@@ -9,9 +9,9 @@ import os
 import numpy as np
 import pytest
 
-from components.camera import Camera
-from game import camera_math as cm
-from game.picking import RADIUS_PIXELS, pick_joint
+from components.view.camera import Camera
+from game.ui import camera_math as cm
+from game.ui.picking import RADIUS_PIXELS, pick_joint
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 W, H = 800, 400
@@ -118,8 +118,8 @@ def test_rotated_camera():
 
 
 def test_clicking_a_joint_of_a_real_model_picks_it():
-    from game.loader import load_model
-    from game.world import World
+    from game.io.loader import load_model
+    from game.app.world import World
     model = load_model(os.path.join(ROOT, "assets", "models", "01_01.bvh"))
     world = World()
     try:

@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 
 import builders
-from components.input_state import InputState
-from components.playback import Playback
-from game.model import Clip
-from systems import animation, playback_control
-from systems.playback_control import PRIORITY, PlaybackControlSystem, RestMemory, frame_number
+from components.view.input_state import InputState
+from components.character.playback import Playback
+from game.core.model import Clip
+from systems.animation import animation
+from systems.control import playback_control
+from systems.control.playback_control import PRIORITY, PlaybackControlSystem, RestMemory, frame_number
 
 
 def clip(duration, tps, translation, name):
@@ -94,7 +95,7 @@ def test_library_frame_seconds_of_the_test_model():
 
 
 def animation_library():
-    from game.clip_library import ClipLibrary
+    from game.anim.clip_library import ClipLibrary
     return ClipLibrary(make_model())
 
 

@@ -17,7 +17,7 @@ SIZE = (320, 240)
 
 @pytest.fixture(scope="module")
 def window():
-    from game import screenshot
+    from game.app import screenshot
     win = screenshot.offscreen_window(*SIZE)      # ModelError with the reason -> test error
     yield win
     win.close()
@@ -25,8 +25,8 @@ def window():
 
 @pytest.fixture
 def scene(window):
-    from game.viewer import Viewer
-    from systems.render import RenderSystem
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
     viewer = Viewer(BOXING, synchronous=True)
     renderer = RenderSystem(viewer.world.store)
     playback = viewer.playback()
@@ -47,12 +47,12 @@ def render(window, viewer, renderer, seconds=None, hud=True):
 
 
 def view_proj(viewer):
-    from game import camera_math
+    from game.ui import camera_math
     return camera_math.projection_matrix(viewer.camera, SIZE[0] / SIZE[1]) @ camera_math.view_matrix(viewer.camera)
 
 
 def background_mask(image):
-    from systems.render import BACKGROUND
+    from systems.render.render import BACKGROUND
     return np.all(np.abs(image - np.array(BACKGROUND[:3]) * 255) <= 2, axis=-1)
 
 
@@ -62,7 +62,7 @@ def test_context_is_real_opengl(window):
 
 
 def test_joints_appear_where_the_camera_projects_them(window, scene):
-    from game import camera_math
+    from game.ui import camera_math
     viewer, renderer = scene
     viewer.overlays.bones = viewer.overlays.grid = viewer.overlays.mesh = False
     image = render(window, viewer, renderer, 5.0, hud=False)
@@ -84,7 +84,7 @@ def test_joints_appear_where_the_camera_projects_them(window, scene):
 
 
 def test_root_is_orange_and_joints_blue(window, scene):
-    from game import camera_math
+    from game.ui import camera_math
     viewer, renderer = scene
     viewer.overlays.bones = viewer.overlays.grid = viewer.overlays.mesh = False
     image = render(window, viewer, renderer, 2.0, hud=False)
@@ -157,9 +157,10 @@ def test_gpu_skinning_covers_the_cpu_reference(window, models, name, seconds):
     """The mesh skinned on the GPU is drawn where the CPU reference puts it:
     every CPU-skinned vertex projects onto a drawn pixel, and every drawn
     pixel lies inside the box of the projected CPU vertices."""
-    from game import camera_math, skinning
-    from game.viewer import Viewer
-    from systems.render import RenderSystem
+    from game.ui import camera_math
+    from game.anim import skinning
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
     viewer = Viewer(os.path.join(models, name), synchronous=True)
     try:
         renderer = RenderSystem(viewer.world.store)
@@ -227,9 +228,10 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
     import ctypes
     from types import SimpleNamespace
     from pyglet import gl
-    from game import gl_draw, skinning
-    from game.loader import load_model
-    from game.world import World
+    from systems.render import gl_draw
+    from game.anim import skinning
+    from game.io.loader import load_model
+    from game.app.world import World
     model = load_model(os.path.join(models, name))
     world = World()
     instances = 3
@@ -293,8 +295,8 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
 def test_diffuse_texture_is_drawn(window, models):
     """BoxTextured.gltf: its PNG is found next to the file and drawn; without it
     the box is one flat colour."""
-    from game.viewer import Viewer
-    from systems.render import RenderSystem
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
     viewer = Viewer(os.path.join(models, "glTF2/BoxTextured-glTF/BoxTextured.gltf"), synchronous=True)
     try:
         assert viewer.model.materials[0].texture.endswith("CesiumLogoFlat.png")
@@ -313,8 +315,8 @@ def test_diffuse_texture_is_drawn(window, models):
 def test_rigid_meshes_follow_their_animated_joint(window, models):
     """anims_with_full_rotations_between_keys.DAE: boxes on pivot nodes below
     animated joints (no bones) move with those joints."""
-    from game.viewer import Viewer
-    from systems.render import RenderSystem
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
     viewer = Viewer(os.path.join(models, "Collada/anims_with_full_rotations_between_keys.DAE"),
                     synchronous=True)
     try:
@@ -335,9 +337,9 @@ def test_a_skinned_crowd_draws_every_character_in_one_draw_per_mesh(window, mode
     """animation_with_skeleton.fbx x 4 on the crowd grid, skeleton hidden:
     the skinned mesh appears around every character's place (all palettes
     in one texture, one instanced draw per mesh)."""
-    from game import camera_math
-    from game.viewer import Viewer
-    from systems.render import RenderSystem
+    from game.ui import camera_math
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
     viewer = Viewer(os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx"),
                     synchronous=True, crowd=4)
     try:

@@ -22,12 +22,12 @@ import numpy as np
 import pytest
 
 import builders
-from game import vqs
-from game.clip_library import ClipLibrary
-from game.errors import ModelError
-from game.model import KINDS, Clip, TrackSet
-from game.sanitize import sanitize_model
-from game.world import World
+from game.core import vqs
+from game.anim.clip_library import ClipLibrary
+from game.core.errors import ModelError
+from game.core.model import KINDS, Clip, TrackSet
+from game.io.sanitize import sanitize_model
+from game.app.world import World
 
 NAN, INF = np.nan, np.inf
 NAMES = ["root", "spine", "head", "tip"]
@@ -111,7 +111,7 @@ def assert_clean(model):
 def pose(model, clip, seconds, cross_check=True):
     """(t, q, s) of ``clip`` at ``seconds`` from the kernel and numpy samplers
     (which must agree when ``cross_check``); returns both."""
-    from game import kernels
+    from game.anim import kernels
     library = ClipLibrary(model)
     seconds = np.asarray(seconds, dtype=np.float64)
     out = []
@@ -566,7 +566,7 @@ def test_idempotent_and_deterministic(any_world):
 
 @pytest.mark.parametrize("name", ["BVH/01_01.bvh", "FBX/animation_with_skeleton.fbx", "X/BCN_Epileptic.X"])
 def test_real_files_are_unchanged(models, name):
-    from game.loader import load_model
+    from game.io.loader import load_model
     model = load_model(os.path.join(models, name))
     loader_warnings = list(model.warnings)
     before = [a.copy() for a in snapshot(model)]

@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 
 from builders import axis_angle
-from game import skinning, vqs
-from game.loader import load_model
-from game.model import Mesh
-from game.world import World
+from game.anim import skinning
+from game.core import vqs
+from game.io.loader import load_model
+from game.core.model import Mesh
+from game.app.world import World
 
 SKINNED = ["X/BCN_Epileptic.X", "FBX/animation_with_skeleton.fbx", "FBX/huesitos.fbx"]
 
@@ -45,7 +46,7 @@ def pose(model, clip, seconds):
 
 
 def rest_clip(model):
-    from game.clip_library import ClipLibrary
+    from game.anim.clip_library import ClipLibrary
     return ClipLibrary.for_model(model).clip_count
 
 

@@ -7,8 +7,9 @@ import pytest
 
 import builders
 from builders import axis_angle
-from game import diagnostics, timeline
-from game.timeline import ClipListLayout, ClipListState, Rect, Scrub, TimelineLayout
+from game.analysis import diagnostics
+from game.ui import timeline
+from game.ui.timeline import ClipListLayout, ClipListState, Rect, Scrub, TimelineLayout
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -69,8 +70,8 @@ def test_frame_label():
 
 
 def test_frame_label_of_a_real_clip():
-    from game.clip_library import ClipLibrary
-    from game.loader import load_model
+    from game.anim.clip_library import ClipLibrary
+    from game.io.loader import load_model
     model = load_model(BVH)
     library = ClipLibrary.for_model(model)
     text = timeline.frame_label(1.0, float(library.durations[0]), float(library.frame_seconds[0]))
@@ -124,7 +125,7 @@ def test_dense_keys_give_at_most_one_tick_per_pixel():
 
 
 def test_ticks_of_a_real_joint(layout):
-    from game.loader import load_model
+    from game.io.loader import load_model
     model = load_model(BVH)
     clip = model.clips[0]
     hips = model.skeleton.names.index("Hips")

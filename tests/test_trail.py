@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 import builders
-from components.playback import Character
-from components.transform import WorldTransform
-from game import trail, vqs
-from game.clip_library import ClipLibrary
+from components.character.playback import Character
+from components.character.transform import WorldTransform
+from game.analysis import trail
+from game.core import vqs
+from game.anim.clip_library import ClipLibrary
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -119,7 +120,7 @@ def test_sampler_caches_and_recomputes():
 
 
 def test_trail_of_a_mocap_joint(world):
-    from game.loader import load_model
+    from game.io.loader import load_model
     model = load_model(BVH)
     library = ClipLibrary.for_model(model)
     hand = model.skeleton.names.index("LeftHand")

@@ -6,8 +6,8 @@ context: ./test.sh installs Mesa's EGL and software driver.
 import numpy as np
 import pytest
 
-from game import timeline
-from game.timeline import ClipListLayout, ClipListState, ClipRow, TimelineLayout
+from game.ui import timeline
+from game.ui.timeline import ClipListLayout, ClipListState, ClipRow, TimelineLayout
 
 SIZE = (640, 360)
 W, H = SIZE
@@ -16,7 +16,7 @@ BACKGROUND = (0.12, 0.13, 0.16)
 
 @pytest.fixture(scope="module")
 def window():
-    from game import screenshot
+    from game.app import screenshot
     win = screenshot.offscreen_window(*SIZE)
     yield win
     win.close()
@@ -24,7 +24,7 @@ def window():
 
 @pytest.fixture
 def ui(window):
-    from game.ui_draw import UiDraw
+    from systems.render.ui_draw import UiDraw
     window.switch_to()
     draw = UiDraw(window)
     yield draw
@@ -68,7 +68,7 @@ def draw_timeline(ui, seconds=1.0, ticks=(), flips=None, joint_flips=None, scrub
 
 
 def test_timeline_bar_playhead_ticks_and_flips(ui):
-    from game import ui_draw
+    from systems.render import ui_draw
     ticks = np.arange(18, 600, 20)
     layout, image = draw_timeline(ui, 1.0, ticks, flips={"sign": [100, 200], "jump": [300]},
                                   joint_flips={"jump": [450]})
@@ -104,7 +104,7 @@ def test_timeline_text_is_drawn(ui):
 
 
 def test_moving_the_playhead_does_not_rebuild(ui):
-    from game import ui_draw
+    from systems.render import ui_draw
     layout, _ = draw_timeline(ui, 1.0, ticks=[50, 60])
     builds = ui.timeline.builds
     _, image = draw_timeline(ui, 3.0, ticks=[50, 60])
@@ -117,14 +117,14 @@ def test_moving_the_playhead_does_not_rebuild(ui):
 
 
 def test_scrubbing_playhead_is_white(ui):
-    from game import ui_draw
+    from systems.render import ui_draw
     layout, image = draw_timeline(ui, 2.0, scrubbing=True)
     assert close(image[30, int(layout.x_of(2.0, 4.0))], ui_draw.SCRUB_COLOR[:3], 0)
 
 
 def test_draws_through_depth_test_and_restores_state(ui, window):
     from pyglet import gl
-    from game import ui_draw
+    from systems.render import ui_draw
     gl.glEnable(gl.GL_DEPTH_TEST)
     gl.glDepthFunc(gl.GL_LESS)
     gl.glClearDepth(0.0)                       # every fragment would fail the depth test
@@ -142,7 +142,7 @@ def test_draws_through_depth_test_and_restores_state(ui, window):
 def test_layout_pixels_are_framebuffer_pixels_whatever_the_window_projection(ui, window):
     # a HiDPI window: pyglet's projection covers the window size, half the framebuffer
     from pyglet.math import Mat4
-    from game import ui_draw
+    from systems.render import ui_draw
     saved = window.projection
     window.projection = Mat4.orthogonal_projection(0, W / 2, 0, H / 2, -8192, 8192)
     try:
@@ -158,7 +158,7 @@ LINES = ["LeftForeArm  (joint 22)", "parent    LeftArm", "children  LeftHand",
 
 
 def test_inspector_panel_top_right_with_text(ui):
-    from game import ui_draw
+    from systems.render import ui_draw
     clear()
     ui.draw_inspector(LINES, W, H)
     image = pixels()
@@ -195,7 +195,7 @@ def test_inspector_changes_text_without_rebuilding(ui):
 
 
 def test_clip_list_open_and_closed(ui):
-    from game import ui_draw
+    from systems.render import ui_draw
     layout = TimelineLayout(W, H)
     rows = [ClipRow(i, f"clip{i}", 1.0 + i, 10 * i) for i in range(8)]
     state = ClipListState(len(rows))
@@ -224,7 +224,7 @@ def test_clip_list_open_and_closed(ui):
 
 
 def test_clip_list_scrolled_shows_the_rows_from_first(ui):
-    from game import ui_draw
+    from systems.render import ui_draw
     layout = TimelineLayout(W, 160)                               # (160 - 72 - 10) // 20 = 3 rows
     rows = [ClipRow(i, f"clip{i}", 1.0, 1) for i in range(8)]
     list_layout = ClipListLayout(layout, len(rows))

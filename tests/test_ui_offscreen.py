@@ -14,8 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-from game import camera_math
-
+from game.ui import camera_math
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")
 MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips
@@ -25,15 +24,15 @@ W, H = SIZE
 
 @pytest.fixture(scope="module")
 def window():
-    from game import screenshot
+    from game.app import screenshot
     win = screenshot.offscreen_window(*SIZE)      # ModelError with the reason -> test error
     yield win
     win.close()
 
 
 def open_viewer(path, **kwargs):
-    from game.viewer import Viewer
-    from systems.render import RenderSystem
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
     if not os.path.isfile(path):
         pytest.fail(f"{path} is missing: install the Debian package assimp-testmodels (./test.sh does)")
     viewer = Viewer(path, synchronous=True, **kwargs)
@@ -110,7 +109,7 @@ def close_up(viewer, name, distance):
 
 @pytest.mark.parametrize("seconds", [3.0, 12.5, 22.0])
 def test_the_playhead_is_drawn_at_the_time_of_the_first_character(window, cmu, seconds):
-    from game import ui_draw
+    from systems.render import ui_draw
     viewer, renderer = cmu
     image = render(window, viewer, renderer, seconds)
     layout = viewer.ui.layout
@@ -125,7 +124,7 @@ def test_the_playhead_is_drawn_at_the_time_of_the_first_character(window, cmu, s
 
 
 def test_scrubbing_draws_the_playhead_white_where_the_mouse_is(window, cmu):
-    from game import ui_draw
+    from systems.render import ui_draw
     viewer, renderer = cmu
     viewer.ui.set_size(W, H)
     layout = viewer.ui.layout
@@ -142,14 +141,14 @@ def test_scrubbing_draws_the_playhead_white_where_the_mouse_is(window, cmu):
 
 
 def _background():
-    from systems.render import BACKGROUND
+    from systems.render.render import BACKGROUND
     return BACKGROUND
 
 
 # --- inspector --------------------------------------------------------------------------------
 
 def test_the_inspector_panel_appears_top_right_after_selecting(window, cmu):
-    from game import ui_draw
+    from systems.render import ui_draw
     viewer, renderer = cmu
     viewer.overlays.grid = False
     region = (slice(H - 200, H - 10), slice(W - 300, W - 10))        # inside the panel, whatever its size
@@ -181,7 +180,7 @@ def test_the_inspector_panel_appears_top_right_after_selecting(window, cmu):
 # --- clip list ---------------------------------------------------------------------------------
 
 def test_the_open_clip_list_draws_its_rows_above_the_timeline(window):
-    from game import ui_draw
+    from systems.render import ui_draw
     viewer, renderer = open_viewer(MAN)
     try:
         viewer.overlays.grid = False
@@ -218,7 +217,7 @@ def test_the_open_clip_list_draws_its_rows_above_the_timeline(window):
 # --- the 3D part: trail and selected cube ------------------------------------------------------
 
 def test_the_trail_is_drawn_through_the_selected_joint(window, cmu):
-    from systems.render import BACKGROUND, TRAIL_FUTURE, TRAIL_PAST
+    from systems.render.render import BACKGROUND, TRAIL_FUTURE, TRAIL_PAST
     viewer, renderer = cmu
     overlays = viewer.overlays
     overlays.joints = overlays.bones = overlays.grid = overlays.mesh = False
@@ -279,7 +278,7 @@ def _distance_to_polyline(pixels, line):
 
 
 def test_the_selected_joint_cube_is_lit(window, cmu):
-    from systems.render import SELECTED_COLOR
+    from systems.render.render import SELECTED_COLOR
     viewer, renderer = cmu
     overlays = viewer.overlays
     overlays.bones = overlays.grid = overlays.mesh = False
@@ -331,7 +330,7 @@ def _screenshot(tmp_path, name, *extra):
 
 
 def test_screenshot_with_select_shows_the_inspector(window, tmp_path):
-    from game import ui_draw
+    from systems.render import ui_draw
     plain = _screenshot(tmp_path, "plain.png")
     selected = _screenshot(tmp_path, "selected.png", "--select", "LeftHand")
     assert plain.shape == selected.shape == (H, W, 3)

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from game.viewer import STEP, Viewer
+from game.app.viewer import STEP, Viewer
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
@@ -26,7 +26,7 @@ def test_systems_run_in_a_fixed_order(viewer):
 
 def test_the_viewer_logic_imports_no_gl():
     import subprocess
-    code = ("import sys; sys.path.insert(0, %r); import game.viewer;"
+    code = ("import sys; sys.path.insert(0, %r); import game.app.viewer;"
             "print([m for m in sys.modules if m.startswith('pyglet')])") % ROOT
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
@@ -107,7 +107,7 @@ def test_hud_text(viewer):
 
 
 def test_camera_starts_framing_the_clip(viewer):
-    from game import camera_math
+    from game.ui import camera_math
     import numpy as np
     low, high = viewer.camera.bounds_low, viewer.camera.bounds_high
     corners = np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1])
@@ -139,7 +139,7 @@ def test_dropping_a_bad_file_keeps_the_model_playing(viewer, tmp_path):
 
 def test_dropping_a_good_file_replaces_the_model(viewer):
     import esper
-    from components.hierarchy import Joint
+    from components.character.joint import Joint
     other = os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx")
     viewer.input.dropped.append(other)
     viewer.tick(1 / 60)
@@ -162,7 +162,7 @@ def test_f5_reloads(viewer):
 
 def test_crowd_grid_phases_and_keys():
     import numpy as np
-    from game.world import World
+    from game.app.world import World
     v = Viewer(BOXING, synchronous=True, crowd=7)
     try:
         group = next(iter(v.world.store))

@@ -13,10 +13,11 @@ import os
 import numpy as np
 import pytest
 
-from game import camera_math, diagnostics, viewer_ui
-from game.viewer import STEP, Viewer
-from systems import root_motion
+from game.ui import camera_math, viewer_ui
 
+from game.analysis import diagnostics
+from game.app.viewer import STEP, Viewer
+from systems.animation import root_motion
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")          # 1 clip, 2752 frames, 38 joints
 MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips: reference, walk, arms_up x4

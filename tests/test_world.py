@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import builders
-from components.hierarchy import Joint, Parent
-from components.keyframes import Keyframes
-from components.playback import Character, Playback
-from components.transform import Transform, WorldTransform
+from components.character.joint import Joint, Parent
+from components.character.keyframes import Keyframes
+from components.character.playback import Character, Playback
+from components.character.transform import Transform, WorldTransform
 
 Q90 = builders.axis_angle([0, 0, 1], 90)
 
@@ -85,7 +85,7 @@ def test_spawn_and_despawn_keep_characters_apart(world):
 
 
 def test_each_world_is_separate():
-    from game.world import World
+    from game.app.world import World
     a, b = World(), World()
     try:
         a.spawn(make_model())
@@ -116,7 +116,7 @@ def _placed(offset):
 
 def _alone(model, clip, seconds, placement, dtype):
     """World matrices of one character of ``model`` at ``seconds`` in a fresh world."""
-    from game.world import World
+    from game.app.world import World
     single = World(dtype=dtype)
     try:
         single.spawn(model, clip, seconds=seconds, speed=0.0, placement=placement)
@@ -131,8 +131,8 @@ def test_a_crowd_spawned_and_removed_at_random_keeps_every_pose(dtype):
     """Real CMU clip, characters at their own times and speeds, spawned and
     removed at random while playing: each has exactly the pose one character
     alone has at its time (float32: within float32 rounding of the model size)."""
-    from game.loader import load_model
-    from game.world import World
+    from game.io.loader import load_model
+    from game.app.world import World
     model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
     duration = model.clips[0].duration
     rng = np.random.default_rng(11)

@@ -1,0 +1,143 @@
+"""Command line: argument parsing and the non-window modes.
+
+Every failure the user can cause ends as one line on stderr and a non-zero
+exit: 2 for bad arguments, 1 for a file or model problem.  Nothing here
+imports GL; ``--info`` imports neither GL nor the compiled kernels.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+HERE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DEFAULT_MODEL = os.path.join(HERE, "assets", "models", "Boxing_Toes.bvh")
+
+
+class UsageError(Exception):
+    """Bad command-line arguments (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):               # one line, no usage dump
+        raise UsageError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="main.py", description="Skeletal animation viewer.")
+    parser.add_argument("model", nargs="?", default=DEFAULT_MODEL,
+                        help="model file (FBX, glTF, BVH, Collada, X, ... anything assimp reads)")
+    parser.add_argument("--clip", help="clip to play or export, by name or index (default: the first)")
+    parser.add_argument("--info", action="store_true",
+                        help="print the joint tree, clips, meshes and warnings, then exit")
+    parser.add_argument("--export-poses", metavar="OUT.json",
+                        help="write world poses at --times as JSON ('-' for stdout), then exit")
+    parser.add_argument("--times", help="comma-separated seconds for --export-poses, e.g. 0,0.5,1.25")
+    parser.add_argument("--screenshot", metavar="OUT.png",
+                        help="render one frame offscreen (no display needed) to a PNG, then exit")
+    parser.add_argument("--time", type=float, default=0.0, metavar="T",
+                        help="seconds into the clip for --screenshot (default 0)")
+    parser.add_argument("--crowd", type=int, default=1, metavar="N",
+                        help="N characters of the model on a grid, each at its own phase and speed")
+    parser.add_argument("--size", default="1280x720", metavar="WxH",
+                        help="image size for --screenshot (default 1280x720)")
+    parser.add_argument("--crossfade", type=float, default=0.25, metavar="SECONDS",
+                        help="blend time when switching clips (default 0.25; 0 cuts; O cycles it)")
+    parser.add_argument("--select", metavar="JOINT",
+                        help="select this joint (by name) and show its inspector and motion trail")
+    return parser
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise UsageError(f"--size: '{text}' is not WIDTHxHEIGHT, e.g. 1280x720") from None
+    if not (1 <= width <= 8192 and 1 <= height <= 8192):
+        raise UsageError(f"--size: {width}x{height} is outside 1x1 .. 8192x8192")
+    return width, height
+
+
+def parse_times(text: str | None) -> list[float]:
+    if text is None:
+        raise UsageError("--export-poses needs --times, e.g. --times 0,0.5,1.25")
+    try:
+        times = [float(part) for part in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--times: '{text}' is not a comma-separated list of seconds") from None
+    if not all(math.isfinite(t) for t in times):
+        raise UsageError(f"--times: '{text}' contains a value that is not a finite number")
+    return times
+
+
+def run(argv: list[str]) -> int:
+    args = build_parser().parse_args(argv)
+    if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot)) > 1:
+        raise UsageError("use only one of --info, --export-poses and --screenshot")
+    if args.export_poses:
+        times = parse_times(args.times)
+    elif args.times is not None:
+        raise UsageError("--times is only used with --export-poses")
+    if not 1 <= args.crowd <= 100_000:
+        raise UsageError("--crowd must be between 1 and 100000")
+    if not math.isfinite(args.time):
+        raise UsageError("--time must be a finite number of seconds")
+    if not (math.isfinite(args.crossfade) and 0 <= args.crossfade <= 10):
+        raise UsageError("--crossfade must be between 0 and 10 seconds")
+    from game.io import import_worker
+    import_worker.prestart()          # its start-up overlaps with ours
+    if args.screenshot:
+        from game.app import screenshot
+        screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip,
+                              args.crowd, select=args.select)
+        return 0
+    if not (args.info or args.export_poses):
+        from game.io.loader import check_readable
+        check_readable(args.model)
+        return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select)
+    from game.io.loader import load_model
+    model = load_model(args.model)
+    model.source = args.model
+    clip = model.find_clip(args.clip)
+    if args.export_poses:
+        from game.analysis import pose_export
+        pose_export.write_json(pose_export.export_poses(model, clip, times), args.export_poses)
+        return 0
+    from game.analysis.info import describe
+    sys.stdout.write(describe(model))
+    return 0
+
+
+def _run_window(model: str, clip, crowd: int = 1, crossfade: float = 0.25, select=None) -> int:
+    from game.core.errors import ModelError
+    hint = ("run it in a desktop session (or under Xvfb), or render offscreen with "
+            "--screenshot OUT.png")
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ModelError("window", f"cannot open a window: no display (DISPLAY is not set); {hint}")
+    try:
+        from game.app import window as app  # importing pyglet.window needs the display
+    except Exception as exc:
+        raise ModelError("window", f"cannot open a window ({exc}); {hint}") from exc
+    return app.run(model, clip, crowd, crossfade, select)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from game.core.errors import ModelError
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        return run(argv)
+    except UsageError as exc:
+        print(f"main.py: error: {exc}", file=sys.stderr)
+        return 2
+    except ModelError as exc:
+        print(f"main.py: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:  # never a traceback for the user
+        if os.environ.get("VIEWER_TRACEBACK"):
+            raise
+        target = next((a for a in argv if not a.startswith("-")), DEFAULT_MODEL)
+        print(f"main.py: error: {target}: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1

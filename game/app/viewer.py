@@ -1,0 +1,332 @@
+"""The running viewer, without the window: world, input, camera, systems,
+loading, fixed steps and the HUD text.  The window (game/app/window.py) and the
+offscreen screenshot (game/app/screenshot.py) both drive one of these.
+
+Per frame: ``tick(elapsed)`` runs 0..max_steps fixed steps of
+``STEP`` seconds (camera control -> overlay and playback control ->
+animation -> hierarchy, as esper processors in that priority order); then
+the window's RenderSystem draws.  Input is recorded by event handlers into
+``self.input`` only.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import os
+import time
+from dataclasses import dataclass
+
+import esper
+import numpy as np
+
+from components.view.camera import Camera
+from components.view.input_state import InputState
+from components.view.overlays import Overlays
+from components.character.playback import Playback
+from game.ui import camera_math
+from game.anim.clip_library import ClipLibrary
+from game.ui.viewer_ui import ModelUi, ViewerUi
+from game.core.errors import ModelError
+from game.app.frame_clock import FixedStepper
+from game.core.model import Model
+from game.app.world import World
+from systems.control import camera_control, overlay_control, playback_control
+from systems.animation import root_motion
+STEP = 1.0 / 120.0
+CROSSFADE = 0.25        # seconds a clip switch blends over, by default
+ERROR_SECONDS = 8.0     # how long a failed load's message stays over a playing model
+
+
+@dataclass
+class Prepared:
+    """A model loaded and made ready off the main thread."""
+
+    model: Model
+    library: ClipLibrary
+    clip: int
+    bounds: tuple
+    ui: ModelUi
+
+
+def prepare(path: str, clip_key=None) -> Prepared:
+    """Load, pack the clips, warm the kernels and measure the bounds (thread-safe: no esper)."""
+    from game.analysis.framing import skeleton_bounds
+    from game.io.loader import load_model
+    model = load_model(path)
+    clip = model.find_clip(clip_key, source=path)
+    library = ClipLibrary.for_model(model)
+    clip = clip if clip >= 0 else library.clip_count
+    return Prepared(model, library, clip, skeleton_bounds(model, library, clip), ModelUi(model, library))
+
+
+def _timed(processor, timings: dict):
+    """Record the wall time of each run of an esper processor (for the HUD)."""
+    run = processor.process
+    name = type(processor).__name__.replace("System", "")
+
+    def process(*args, **kwargs):
+        start = time.perf_counter()
+        run(*args, **kwargs)
+        timings[name] = timings.get(name, 0.0) + time.perf_counter() - start
+    processor.process = process
+    return processor
+
+
+class Viewer:
+    def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1,
+                 crossfade: float = CROSSFADE, select: str | None = None):
+        """``select``: a joint name to select (with inspector and trail) once loaded."""
+        self.path = path
+        self._select = select
+        self.crowd_size = max(1, int(crowd))
+        self.crowd: list[int] = []           # characters beyond the first
+        # float32 poses: half the memory traffic
+        self.world = World(dtype=np.float32, crossfade=max(float(crossfade), 0.0))
+        self.ui = ViewerUi(self)
+        self.input = InputState()
+        self.overlays = Overlays()
+        self.camera = Camera()
+        self.timings: dict[str, float] = {}
+        self.frame_timings: dict[str, float] = {}
+        self.world.activate()
+        esper.create_entity(self.camera, self.input, self.overlays)
+        self._add_systems()
+        self.stepper = FixedStepper(step=STEP)
+        self.character = None
+        self.library = None
+        self.model = None
+        self.fps = 0.0
+        self.render_ms = 0.0
+        self.status = ""
+        self._status_age = 0.0
+        self.error = None
+        self._future = None
+        self._loading_path = None
+        self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+        if synchronous:
+            self._install(prepare(path, clip_key))
+        else:
+            self.open(path, clip_key)
+
+    def open(self, path: str, clip_key=None) -> None:
+        """Start loading ``path`` in the background; the current model keeps
+        playing until it is ready (and stays if the load fails)."""
+        if self._future is not None:
+            self._future.cancel()
+        self._loading_path = path
+        self.status = f"loading {os.path.basename(path)} ..."
+        self._future = self._pool.submit(prepare, path, clip_key)
+
+    def reload(self) -> None:
+        """Load the current file again (F5)."""
+        self.open(self.path)
+
+    def _add_systems(self) -> None:
+        self.camera_system = camera_control.CameraControlSystem()
+        self.world.add_system(self.camera_system, camera_control.PRIORITY)
+        self.world.add_system(overlay_control.OverlayControlSystem(), overlay_control.PRIORITY)
+        self.world.add_system(playback_control.PlaybackControlSystem(self.input), playback_control.PRIORITY)
+        self.world.add_system(root_motion.RootMotionSystem(self.world.store, self.input),
+                              root_motion.PRIORITY)
+        for _, processor in self.world.systems:
+            _timed(processor, self.timings)
+
+    def _install(self, prepared: Prepared) -> None:
+        self.world.activate()
+        if self.character is not None:
+            for entity in [self.character] + self.crowd:
+                self.world.despawn(entity)
+            self.world.store.groups.clear()
+            self.character, self.crowd = None, []
+        self.model, self.library = prepared.model, prepared.library
+        self._prepared = prepared
+        self.character = self.world.spawn(prepared.model, prepared.clip)
+        self.ui.install(prepared.ui)
+        self.resize_crowd(self.crowd_size)
+        self.status = ""
+        if self._select:                     # --select: for the model it was given with
+            self.select_joint(self._select)
+            self._select = None
+
+    def resize_crowd(self, count: int) -> None:
+        """Have ``count`` characters of the model on a square grid, each with
+        its own phase and a slightly different speed; frame them all."""
+        count = max(1, min(int(count), 100_000))
+        prepared = self._prepared
+        low, high = prepared.bounds
+        spacing = 1.3 * float(max(high[0] - low[0], high[2] - low[2], 1e-3))
+        side = int(np.ceil(np.sqrt(count)))
+        while len(self.crowd) + 1 > count:
+            self.world.despawn(self.crowd.pop())
+        clip = self.playback().clip          # newcomers play what the first character plays
+        duration = float(self.library.durations[clip])
+        for k in range(len(self.crowd) + 1, count):
+            placement = np.eye(4)
+            placement[0, 3], placement[2, 3] = (k % side) * spacing, (k // side) * spacing
+            phase = (k * 0.6180339887) % 1.0 * duration
+            speed = 1.0 + 0.15 * (((k * 0.7548776662) % 1.0) * 2.0 - 1.0)
+            self.crowd.append(self.world.spawn(prepared.model, clip, seconds=phase,
+                                               speed=speed, placement=placement))
+        self.crowd_size = count
+        rows = (count - 1) // side
+        extent = np.array([(min(count, side) - 1) * spacing, 0.0, rows * spacing])
+        camera_math.frame_bounds(self.camera, low, high + extent, self.camera_system.aspect)
+
+    def set_viewport(self, width: int, height: int) -> None:
+        """The window's size changed (window pixels): F (and the first
+        framing) fit this aspect; panning scales with this height."""
+        self.camera_system.set_viewport(width, height)
+
+    def select_joint(self, name: str) -> None:
+        """Select the visible joint called ``name`` (its inspector and trail
+        shown), or report that it does not exist."""
+        skeleton = self.model.skeleton
+        visible = [skeleton.names[j] for j in skeleton.visible_indices()]
+        if name not in visible:
+            self.error = f"{self.path}: no joint named {name!r} to select"
+            self.status, self._status_age = f"error: {self.error}", 0.0
+            return
+        self.overlays.selected = visible.index(name)
+        self.ui.user_selected = self.ui.inspector_shown = self.ui.trail_shown = True
+
+    # --- the timeline and clip list take left presses first (game/app/window.py asks)
+    def ui_press(self, x: float, y: float) -> bool:
+        """A left press at framebuffer pixel (x, y): True when the UI takes it."""
+        self.world.activate()
+        return self.ui.press(x, y)
+
+    def ui_drag(self, x: float, y: float) -> None:
+        self.world.activate()
+        self.ui.drag(x, y)
+
+    def ui_release(self, x: float, y: float) -> None:
+        self.world.activate()
+        self.ui.release(x, y)
+
+    def _ui_input(self) -> None:
+        """The UI's keys and the view's clicks, before the systems see the step's input."""
+        if self.character is None:
+            return
+        self.world.activate()
+        self.input.pressed[:] = self.ui.take_keys(self.input.pressed)
+        for x, y in self.input.clicks:
+            self.ui.click(x, y)
+        self.input.clicks.clear()
+
+    def _camera_points(self) -> None:
+        """Where orbit turns and what follow keeps in view (before each step)."""
+        self.camera.focus_point, self.camera.follow_point = self.ui.camera_points()
+
+    def poll_loading(self) -> None:
+        """Install the model when the loading thread is done (main thread)."""
+        if self._future is None or not self._future.done():
+            return
+        future, self._future = self._future, None
+        path, self._loading_path = self._loading_path, None
+        try:
+            prepared = future.result()
+            self.error = None
+            self._install(prepared)
+            self.path = path
+        except ModelError as exc:
+            self._failed(str(exc))
+        except Exception as exc:          # never let a bad file take the window down
+            self._failed(f"{path}: {type(exc).__name__}: {exc}")
+
+    def _open_requested(self) -> None:
+        """Files dropped on the window, and F5, recorded by the event handlers."""
+        if self.input.dropped:
+            path = self.input.dropped[-1]
+            self.input.dropped.clear()
+            self.open(path)
+        if "F5" in self.input.pressed:
+            self.input.pressed[:] = [k for k in self.input.pressed if k != "F5"]
+            self.reload()
+        if self.character is not None:
+            change = 10 * (self.input.pressed.count("PERIOD") - self.input.pressed.count("COMMA"))
+            if change:
+                self.resize_crowd(self.crowd_size + change)
+
+    def _expire_status(self, elapsed: float) -> None:
+        if self.status.startswith("error") and self._future is None:
+            self._status_age += elapsed
+            if self._status_age > ERROR_SECONDS:
+                self.status = ""
+
+    def _failed(self, message: str) -> None:
+        """Show a failed load; the model already shown (if any) keeps playing."""
+        self.error = message
+        keep = " (still showing the previous model)" if self.character is not None else ""
+        self.status = f"error: {message}{keep}"
+        self._status_age = 0.0
+
+    def tick(self, elapsed: float) -> int:
+        """Advance wall-clock ``elapsed`` seconds: run the fixed steps due now."""
+        self.poll_loading()
+        self._open_requested()
+        if np.isfinite(elapsed) and elapsed > 0:
+            self.fps = 0.9 * self.fps + 0.1 / elapsed if self.fps else 1.0 / elapsed
+            self._expire_status(elapsed)
+        steps = self.stepper.advance(elapsed)
+        self.timings.clear()
+        if steps:
+            self._ui_input()
+        for k in range(steps):
+            self._camera_points()
+            self.world.step(STEP)
+            if k == 0:
+                self.input.end_step()
+        if steps:
+            self.frame_timings = dict(self.timings)
+        return steps
+
+    def step_once(self, dt: float = 0.0) -> None:
+        """Run every system once with ``dt`` (offscreen rendering, tests)."""
+        self._ui_input()
+        self._camera_points()
+        self.world.step(dt)
+        self.input.end_step()
+
+    def playback(self) -> Playback | None:
+        if self.character is None:
+            return None
+        self.world.activate()
+        return esper.component_for_entity(self.character, Playback)
+
+    def hud_text(self) -> str:
+        systems = "  ".join(f"{name} {seconds * 1e3:.2f}" for name, seconds in self.frame_timings.items())
+        lines = [f"FPS {self.fps:5.1f}   {systems} ms" if self.fps else "FPS -"]
+        if self.render_ms:
+            lines[0] += f"   render {self.render_ms:.2f} ms"
+        playback = self.playback()
+        if playback is not None:
+            lines.append(self._playback_line(playback))
+            if self.crowd_size > 1:
+                lines.append(f"characters {self.crowd_size}   ( , / . remove / add 10)")
+            store = self.world.store
+            lines.append(f"camera {self.camera.mode} (C)   crossfade {store.crossfade:g} s (O)   "
+                         f"root motion {'in place' if store.in_place else 'on'} (Y)")
+            joint = self.ui.selected_joint()
+            if joint >= 0 and self.overlays.weights:
+                lines.append(f"selected joint: {self.model.skeleton.names[joint]}")
+        lines.append("H: help")
+        return "\n".join(lines)
+
+    def _playback_line(self, playback: Playback) -> str:
+        library = self.library
+        frame_seconds = library.frame_seconds[playback.clip]
+        frame = playback_control.frame_number(playback.seconds, frame_seconds)
+        if playback.rest:
+            clip = "bind (rest) pose"
+        else:
+            clip = f"clip [{playback.clip}] {self.model.clips[playback.clip].name}"
+        state = "playing" if playback.playing else "paused"
+        mode = "loop" if playback.loop else "clamp"
+        return (f"{clip}   {playback.seconds:7.3f} / {playback.duration:.3f} s   frame {frame}   "
+                f"speed {playback.speed:+.2f}x   {mode}   {state}")
+
+    def close(self) -> None:
+        if self._future is not None:
+            self._future.cancel()
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self.world.close()
+

@@ -1,0 +1,100 @@
+"""A world: an esper context, its packed pose store and its systems.
+
+Each :class:`World` owns a uniquely named esper world, so several can exist
+(tests give each its own).  ``spawn`` makes a character entity and one entity
+per joint, then poses it once so the first frame is already correct.
+"""
+from __future__ import annotations
+
+import itertools
+
+import esper
+import numpy as np
+
+from components.character.joint import Joint, Parent
+from components.character.keyframes import Keyframes
+from components.character.playback import Character, Playback
+from components.character.transform import Transform, WorldTransform
+from game.core.model import Model
+from game.anim.pose_store import PoseStore
+from systems.animation import animation, hierarchy
+_names = itertools.count()
+
+
+class World:
+    """An esper world with the animation and hierarchy systems."""
+
+    def __init__(self, name: str | None = None, reference: bool = False, dtype=np.float64,
+                 crossfade: float = 0.0):
+        """``reference=True`` runs the plain numpy systems instead of the kernels;
+        ``dtype`` is the pose precision (the viewer uses float32); ``crossfade``
+        the seconds a clip switch blends over (0: cut; the viewer uses 0.25)."""
+        self.name = name or f"world-{next(_names)}"
+        self.store = PoseStore(dtype, crossfade)
+        self.reference = reference
+        self.systems: list[tuple[int, object]] = []
+        self.activate()
+        self.add_system(animation.AnimationSystem(self.store, reference), animation.PRIORITY)
+        self.add_system(hierarchy.HierarchySystem(self.store, reference), hierarchy.PRIORITY)
+
+    def add_system(self, processor, priority: int) -> None:
+        """Add an esper processor; higher priorities run first in a step."""
+        self.activate()
+        esper.add_processor(processor, priority=priority)
+        self.systems.append((priority, processor))
+        self.systems.sort(key=lambda item: -item[0])
+
+    def system_order(self) -> list[str]:
+        """Class names of the systems in the order one step runs them."""
+        return [type(processor).__name__ for _, processor in self.systems]
+
+    def activate(self) -> None:
+        """Make this the current esper world."""
+        esper.switch_world(self.name)
+
+    def step(self, dt: float) -> None:
+        """Run every system once with ``dt`` seconds."""
+        self.activate()
+        esper.process(dt)
+
+    def spawn(self, model: Model, clip: int | None = None, seconds: float = 0.0,
+              speed: float = 1.0, loop: bool = True, placement=None) -> int:
+        """Add a character of ``model`` playing ``clip`` (default: first clip,
+        or the rest pose when the model has none); return its entity."""
+        self.activate()
+        group = self.store.group_for(model)
+        if clip is None:
+            clip = 0 if model.clips else group.library.clip_count
+        slot = group.add(clip, seconds, speed, True, loop, placement)
+        character = esper.create_entity(Playback(slot))
+        skeleton = model.skeleton
+        joints: list[int] = []
+        for j, name in enumerate(skeleton.names):
+            parent = int(skeleton.parents[j])
+            joints.append(esper.create_entity(
+                Joint(name, j, character, bool(skeleton.hidden[j]), bool(skeleton.end_site[j])),
+                Transform(slot, j), WorldTransform(slot, j), Keyframes(model, j),
+                Parent(joints[parent] if parent >= 0 else None)))
+        esper.add_component(character, Character(slot, joints))
+        self._pose_now(group, slice(slot.row, slot.row + 1))
+        return character
+
+    def _pose_now(self, group, rows: slice) -> None:
+        """Pose the new character at once, so the first frame is already right."""
+        animation.sample(group, self.reference, rows)
+        (hierarchy.propagate_numpy if self.reference else hierarchy.propagate)(group, rows)
+
+    def despawn(self, character: int) -> None:
+        """Remove a character and its joint entities."""
+        self.activate()
+        info = esper.component_for_entity(character, Character)
+        info.slot.group.remove(info.slot)
+        for entity in info.joints:
+            esper.delete_entity(entity, immediate=True)
+        esper.delete_entity(character, immediate=True)
+
+    def close(self) -> None:
+        """Delete the esper world."""
+        if esper.current_world == self.name:
+            esper.switch_world("default")
+        esper.delete_world(self.name)

@@ -1,0 +1,194 @@
+"""Plain loaded data: a skeleton, its clips and its meshes.  No ctypes, no GL.
+
+Units are the file's own; times are seconds; quaternions are w, x, y, z.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FBX_HELPER_MARK = "_$AssimpFbx$_"
+
+
+@dataclass
+class Skeleton:
+    """Joints in parent-first (depth-first file) order: ``parents[i] < i``.
+
+    ``rest_*`` are each joint's local transform (its node's matrix) as VQS;
+    ``rest_matrix`` keeps the node matrix exactly.  ``root_base`` holds, for
+    every joint, the world transform of the node above the skeleton that it
+    hangs from (identity when the root is the scene root); it only matters
+    for roots (``parents == -1``).  ``hidden`` marks assimp's FBX helper
+    nodes (``<name>_$AssimpFbx$_<part>``): they take part in the hierarchy
+    but are not shown or exported.
+    """
+
+    names: list[str]
+    parents: np.ndarray          # int32 (J,)
+    rest_translation: np.ndarray  # (J, 3)
+    rest_rotation: np.ndarray     # (J, 4) w, x, y, z
+    rest_scale: np.ndarray        # (J,)
+    rest_matrix: np.ndarray       # (J, 4, 4)
+    root_base: np.ndarray         # (J, 4, 4)
+    hidden: np.ndarray            # bool (J,)
+    end_site: np.ndarray          # bool (J,)
+    rest_nonuniform: np.ndarray   # bool (J,): rest_matrix is not exactly a VQS
+
+    @property
+    def count(self) -> int:
+        return len(self.names)
+
+    def visible_indices(self) -> np.ndarray:
+        return np.flatnonzero(~self.hidden)
+
+    def visible_parent(self, joint: int) -> int:
+        """Nearest ancestor that is not a hidden helper, or -1."""
+        parent = int(self.parents[joint])
+        while parent >= 0 and self.hidden[parent]:
+            parent = int(self.parents[parent])
+        return parent
+
+
+@dataclass
+class Track:
+    """Keys of one joint and one kind: ``times`` seconds (K,), ``values`` (K, width).
+
+    Translation width 3, rotation width 4 (w, x, y, z, unit), scale width 1
+    (uniform).  Times are sorted ascending.  Before the first key and after
+    the last the track holds that key.
+    """
+
+    times: np.ndarray
+    values: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return len(self.times)
+
+
+@dataclass
+class TrackSet:
+    """All tracks of one kind in a clip, packed: track ``k`` animates joint
+    ``joints[k]`` with keys ``offsets[k]:offsets[k+1]`` of ``times``/``values``."""
+
+    joints: np.ndarray    # int32 (T,)
+    offsets: np.ndarray   # int64 (T + 1,)
+    times: np.ndarray     # float64 (K,) seconds
+    values: np.ndarray    # float64 (K, width)
+
+    @classmethod
+    def empty(cls, width: int) -> "TrackSet":
+        return cls(np.zeros(0, np.int32), np.zeros(1, np.int64), np.zeros(0), np.zeros((0, width)))
+
+    def track(self, joint: int) -> Track | None:
+        hits = np.flatnonzero(self.joints == joint)
+        if len(hits) == 0:
+            return None
+        a, b = self.offsets[hits[0]], self.offsets[hits[0] + 1]
+        return Track(self.times[a:b], self.values[a:b])
+
+    def counts(self) -> np.ndarray:
+        return np.diff(self.offsets)
+
+
+KINDS = ("translation", "rotation", "scale")
+
+
+def key_ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(s, s + n)`` for each (start, length) pair, vectorised."""
+    heads = np.cumsum(lengths) - lengths
+    return np.arange(int(np.sum(lengths))) + np.repeat(starts - heads, lengths)
+
+
+@dataclass
+class Clip:
+    """One animation.  ``duration`` in seconds; playback time runs over
+    [0, duration].  Joints with no track of a kind keep their rest value."""
+
+    name: str
+    duration: float                  # seconds
+    ticks_per_second: float
+    ticks_per_second_defaulted: bool  # the file said 0; 25 was used
+    translation: TrackSet
+    rotation: TrackSet
+    scale: TrackSet
+
+    def tracks(self, kind: str) -> TrackSet:
+        return getattr(self, kind)
+
+    def animated_joints(self) -> np.ndarray:
+        """Sorted joint indices with a track of any kind."""
+        joints = np.concatenate([self.tracks(k).joints for k in KINDS]).astype(np.int64)
+        return np.flatnonzero(np.bincount(joints)) if len(joints) else joints
+
+
+@dataclass
+class Mesh:
+    """Triangles of one assimp mesh, in its node's space.
+
+    ``bone_joints[b]`` is the skeleton joint of bone ``b``; ``offsets[b]``
+    the bone's offset (inverse bind) matrix; the weights are packed as
+    parallel arrays ``weight_vertex``, ``weight_bone``, ``weight_value``.
+    ``node_joint`` is the joint the mesh's node moves with (the node itself
+    or its nearest ancestor joint; -1 if none), ``node_offset`` the node's
+    rest transform relative to that joint, and ``node_matrix`` the node's
+    world transform at rest.
+    """
+
+    name: str
+    vertices: np.ndarray        # float32 (V, 3)
+    normals: np.ndarray         # float32 (V, 3) (zeros when absent)
+    uvs: np.ndarray | None      # float32 (V, 2)
+    faces: np.ndarray           # uint32 (F, 3)
+    material_index: int
+    node_name: str
+    node_joint: int
+    node_matrix: np.ndarray
+    bone_joints: np.ndarray     # int32 (B,)
+    offsets: np.ndarray         # float64 (B, 4, 4)
+    weight_vertex: np.ndarray   # uint32 (W,)
+    weight_bone: np.ndarray     # int32 (W,)
+    weight_value: np.ndarray    # float32 (W,)
+    node_offset: np.ndarray = field(default_factory=lambda: np.eye(4))  # node relative to node_joint
+
+
+@dataclass
+class Material:
+    """What the viewer draws a mesh with: diffuse colour (linear RGB, 0..1)
+    and the diffuse texture's path (resolved next to the model file), if any."""
+
+    name: str = ""
+    diffuse: tuple = (0.72, 0.70, 0.66)
+    texture: str | None = None
+
+
+@dataclass
+class Model:
+    source: str                      # file name as given
+    skeleton: Skeleton
+    clips: list[Clip]
+    meshes: list[Mesh]
+    warnings: list[str] = field(default_factory=list)
+    materials: list[Material] = field(default_factory=list)
+    # Derived, not file data: the clips packed for sampling (a ClipLibrary),
+    # built once by the import worker or ClipLibrary.for_model.
+    library: object = None
+
+    def find_clip(self, key: str | int | None, source: str | None = None) -> int:
+        """Index of a clip by name or index (``None``: the first); -1 if none exist.
+
+        An unknown clip raises ModelError naming ``source`` (default: the
+        model's source) and listing the clips there are.
+        """
+        if key is None:
+            return 0 if self.clips else -1
+        if isinstance(key, str) and not key.lstrip("-").isdigit():
+            for i, clip in enumerate(self.clips):
+                if clip.name == key:
+                    return i
+        elif 0 <= int(key) < len(self.clips):
+            return int(key)
+        from game.core.errors import ModelError
+        names = ", ".join(f"[{i}] {c.name}" for i, c in enumerate(self.clips)) or "none"
+        raise ModelError(source or self.source, f"has no clip '{key}' (clips: {names})")

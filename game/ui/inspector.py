@@ -1,0 +1,265 @@
+"""The inspector panel of the selected joint, as plain data and text (no GL).
+
+Units are the model's own for translations, seconds for times, degrees for
+Euler angles.  Quaternions are **w, x, y, z** (see :mod:`game.core.vqs`).
+
+Euler angles are **Blender's 'XYZ' order**: ``R = Rz(z) @ Ry(y) @ Rx(x)``
+for column vectors, i.e. rotate about the parent's X axis first, then its
+Y, then its Z (extrinsic X, Y, Z; the same as intrinsic Z, Y', X'').  They
+are shown as ``(x, y, z)`` with ``x`` and ``z`` in (-180, 180] and ``y``
+in [-90, 90].  At the gimbal lock (``|y| = 90``, where only ``x - z``
+(y = +90) or ``x + z`` (y = -90) is defined) ``z`` is reported as 0 and
+``x`` carries the whole angle; the rotation rebuilt from the three angles
+is still the original one.
+
+Hidden helper joints (assimp's FBX pivot nodes) are never selected: the
+panel shows a visible joint with its visible parent and children, its
+local transform *relative to its visible parent* (its own local composed
+with the hidden helpers between them, which is where FBX puts the
+animated values), and the keys of the joint and those helpers.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from game.core import vqs
+from game.core.model import KINDS, Model, Skeleton
+from game.ui.timeline import folded_joints
+
+GIMBAL_COS = 1e-6      # |cos(y)| below this is the gimbal lock
+LINE_WIDTH = 52        # characters of a panel line at most (longer names are cut with "...")
+
+
+# --- Euler angles --------------------------------------------------------------------------
+
+def quat_from_euler_xyz(degrees) -> np.ndarray:
+    """Unit quaternions (w, x, y, z) of Euler angles ``(..., 3)`` = (x, y, z)
+    degrees in Blender's 'XYZ' order: ``q = qz * qy * qx`` (x applied first)."""
+    half = np.radians(np.asarray(degrees, np.float64)) / 2
+    c, s = np.cos(half), np.sin(half)
+    zeros = np.zeros_like(c[..., 0])
+    qx = np.stack([c[..., 0], s[..., 0], zeros, zeros], -1)
+    qy = np.stack([c[..., 1], zeros, s[..., 1], zeros], -1)
+    qz = np.stack([c[..., 2], zeros, zeros, s[..., 2]], -1)
+    return vqs.quat_multiply(qz, vqs.quat_multiply(qy, qx))
+
+
+def euler_xyz_from_quat(q) -> np.ndarray:
+    """Euler angles (x, y, z) in degrees, Blender's 'XYZ' order, of unit
+    quaternions ``(..., 4)`` (w, x, y, z); see the module docstring for the
+    ranges and the gimbal lock (z = 0 there)."""
+    r = vqs.quat_to_matrix3(vqs.quat_normalize(q))
+    sin_y = np.clip(-r[..., 2, 0], -1.0, 1.0)
+    cos_y = np.hypot(r[..., 0, 0], r[..., 1, 0])
+    locked = cos_y < GIMBAL_COS
+    x = np.where(locked, np.arctan2(-r[..., 1, 2], r[..., 1, 1]), np.arctan2(r[..., 2, 1], r[..., 2, 2]))
+    y = np.arctan2(sin_y, cos_y)
+    z = np.where(locked, 0.0, np.arctan2(r[..., 1, 0], r[..., 0, 0]))
+    out = np.degrees(np.stack([x, y, z], -1))
+    return np.where(out <= -180.0, out + 360.0, out) + 0.0      # (-180, 180], no -0.0
+
+
+# --- the visible joint tree ------------------------------------------------------------------
+
+class VisibleTree:
+    """Parent, children and siblings among the visible joints of a skeleton
+    (hidden helpers skipped: a joint's parent is its nearest visible
+    ancestor, its children the nearest visible descendants).  Roots (no
+    visible parent) are each other's siblings.  Built once per skeleton."""
+
+    def __init__(self, skeleton: Skeleton):
+        self.skeleton = skeleton
+        self.visible = skeleton.visible_indices()
+        self.parent = {int(j): skeleton.visible_parent(int(j)) for j in self.visible}
+        self.children: dict[int, list[int]] = {}
+        for joint in self.visible:                      # skeleton (parent-first) order
+            self.children.setdefault(self.parent[int(joint)], []).append(int(joint))
+        self.position = {int(j): k for k, j in enumerate(self.visible)}
+
+    def siblings(self, joint: int) -> list[int]:
+        """The visible children of ``joint``'s visible parent (roots: the
+        visible roots), ``joint`` included, in skeleton order."""
+        return self.children[self.parent[joint]]
+
+    def visible_joint(self, joint: int) -> int:
+        """``joint`` itself when visible; for a hidden helper the visible
+        joint it is folded into (its first visible descendant), else its
+        nearest visible ancestor; -1 when nothing is visible."""
+        if joint in self.parent:
+            return joint
+        parents = self.skeleton.parents
+        for candidate in range(joint + 1, self.skeleton.count):
+            ancestor = int(parents[candidate])
+            while ancestor > joint:
+                ancestor = int(parents[ancestor])
+            if ancestor == joint and candidate in self.parent:
+                return candidate
+        ancestor = self.skeleton.visible_parent(joint)
+        return ancestor if ancestor >= 0 else (int(self.visible[0]) if len(self.visible) else -1)
+
+
+DIRECTIONS = ("parent", "child", "previous", "next")
+
+
+def navigate(skeleton: Skeleton, joint: int, direction: str, tree: VisibleTree | None = None) -> int:
+    """The visible joint reached from skeleton joint ``joint`` by ``direction``:
+
+    ``"parent"``: the nearest visible ancestor; a root stays.
+    ``"child"``: the first visible descendant child (skeleton order); a leaf stays.
+    ``"previous"`` / ``"next"``: the previous / next sibling, wrapping; an
+    only child stays.
+
+    A hidden ``joint`` first becomes its visible joint
+    (:meth:`VisibleTree.visible_joint`); -1 when the skeleton has no visible joint.
+    """
+    tree = tree or VisibleTree(skeleton)
+    joint = tree.visible_joint(int(joint))
+    if joint < 0:
+        return -1
+    if direction == "parent":
+        parent = tree.parent[joint]
+        return parent if parent >= 0 else joint
+    if direction == "child":
+        children = tree.children.get(joint, [])
+        return children[0] if children else joint
+    if direction in ("previous", "next"):
+        siblings = tree.siblings(joint)
+        step = 1 if direction == "next" else -1
+        return siblings[(siblings.index(joint) + step) % len(siblings)]
+    raise ValueError(f"unknown direction {direction!r}: use one of {', '.join(DIRECTIONS)}")
+
+
+def navigate_selected(skeleton: Skeleton, selected: int, direction: str,
+                      tree: VisibleTree | None = None) -> int:
+    """Like :func:`navigate` on the viewer's selection, an index among the
+    visible joints (taken modulo their count, as the renderer does);
+    returns the new index among the visible joints (0 when there are none)."""
+    tree = tree or VisibleTree(skeleton)
+    if not len(tree.visible):
+        return 0
+    joint = int(tree.visible[selected % len(tree.visible)])
+    return tree.position[navigate(skeleton, joint, direction, tree)]
+
+
+# --- the panel ---------------------------------------------------------------------------------
+
+def folded_local(skeleton: Skeleton, local_t, local_q, local_s, joint: int):
+    """``joint``'s transform relative to its visible parent, as VQS
+    ``(t (3,), q (4,) w x y z, s)``: the locals of the hidden helpers between
+    them composed parent-first with the joint's own.  ``local_*`` are one
+    character's arrays ``(J, 3)``, ``(J, 4)``, ``(J,)``."""
+    chain = folded_joints(skeleton, joint)          # the joint, then its helpers upwards
+    t, q, s = (np.asarray(a, np.float64) for a in (local_t[chain[-1]], local_q[chain[-1]], local_s[chain[-1]]))
+    for j in reversed(chain[:-1]):
+        t, q, s = vqs.compose((t, q, s), (np.asarray(local_t[j], np.float64),
+                                          np.asarray(local_q[j], np.float64), float(local_s[j])))
+    return t, vqs.quat_normalize(q), float(s)
+
+
+def key_counts(model: Model, clip: int, joints) -> dict[str, int]:
+    """Keys per kind of ``joints`` (index or indices) in clip ``clip``;
+    all zero for the rest pose (``clip`` out of range)."""
+    out = {kind: 0 for kind in KINDS}
+    if not 0 <= clip < len(model.clips):
+        return out
+    for kind in KINDS:
+        tracks = model.clips[clip].tracks(kind)
+        for joint in np.atleast_1d(joints):
+            track = tracks.track(int(joint))
+            out[kind] += track.count if track is not None else 0
+    return out
+
+
+@dataclass
+class Inspection:
+    """What the panel shows about one joint (see the module docstring).
+
+    ``local_*``: relative to the visible parent; ``world_*``: the world
+    matrix as the closest VQS (``world_nonuniform`` when it is not exactly
+    one); ``*_euler``: degrees, Blender 'XYZ'.  ``keys``: per kind in
+    ``clip_name`` (None for the rest pose).
+    """
+
+    joint: int
+    name: str
+    parent: str | None
+    children: list[str]
+    clip_name: str | None
+    keys: dict[str, int]
+    local_t: np.ndarray
+    local_q: np.ndarray
+    local_s: float
+    world_t: np.ndarray
+    world_q: np.ndarray
+    world_s: float
+    world_nonuniform: bool
+    local_euler: np.ndarray = field(init=False)
+    world_euler: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        self.local_euler = euler_xyz_from_quat(self.local_q)
+        self.world_euler = euler_xyz_from_quat(self.world_q)
+
+    def panel_lines(self) -> list[str]:
+        """The panel's text, one string per line, fixed-width columns for a
+        monospace font (translations ``%10.4f``, quaternions ``%8.4f``,
+        angles ``%8.2f``)."""
+        keys = "  ".join(f"{kind[0].upper()} {self.keys[kind]}" for kind in KINDS)
+        clip = f"{self.clip_name}: {keys}" if self.clip_name is not None else "rest pose"
+        lines = [_cut(f"{self.name}  (joint {self.joint})"),
+                 _cut(f"parent    {self.parent if self.parent is not None else '(root)'}"),
+                 _cut(f"children  {', '.join(self.children) if self.children else '(none)'}"),
+                 _cut(f"keys      {clip}")]
+        lines += _vqs_lines("local", self.local_t, self.local_q, self.local_euler, self.local_s)
+        scale_note = "  (non-uniform: nearest)" if self.world_nonuniform else ""
+        lines += _vqs_lines("world", self.world_t, self.world_q, self.world_euler, self.world_s, scale_note)
+        return lines
+
+
+def _number(value: float, spec: str) -> str:
+    return format(round(float(value), 6) + 0.0, spec)      # no "-0.0000"
+
+
+def _vqs_lines(title: str, t, q, euler, s, scale_note: str = "") -> list[str]:
+    return [f"{title:<6}t      " + "".join(_number(v, ">10.4f") for v in t),
+            "      q wxyz " + "".join(_number(v, ">8.4f") for v in q),
+            "      XYZ deg" + "".join(_number(v, ">8.2f") for v in euler),
+            "      s      " + _number(s, ">10.4f") + scale_note]
+
+
+def _cut(text: str) -> str:
+    return text if len(text) <= LINE_WIDTH else text[:LINE_WIDTH - 3] + "..."
+
+
+def inspect(model: Model, joint: int, local, world: np.ndarray, clip: int,
+            tree: VisibleTree | None = None) -> Inspection:
+    """The inspection of visible skeleton joint ``joint``.
+
+    ``local``: its ``(t (3,), q (4,) w x y z, s)`` relative to its visible
+    parent (:func:`folded_local`; for a joint without hidden helpers above
+    it, just its local); ``world``: its world 4x4 matrix (column vectors);
+    ``clip``: the clip index (``len(model.clips)`` or more: the rest pose).
+    """
+    skeleton = model.skeleton
+    tree = tree or VisibleTree(skeleton)
+    names = skeleton.names
+    parent = tree.parent.get(joint, skeleton.visible_parent(joint))
+    t, q, s = local
+    wt, wq, ws, nonuniform = vqs.from_matrix(np.asarray(world, np.float64))
+    clip_name = model.clips[clip].name if 0 <= clip < len(model.clips) else None
+    return Inspection(int(joint), names[joint], names[parent] if parent >= 0 else None,
+                      [names[c] for c in tree.children.get(joint, [])],
+                      clip_name, key_counts(model, clip, folded_joints(skeleton, joint)),
+                      np.asarray(t, np.float64), vqs.quat_normalize(q), float(s),
+                      wt, wq, float(ws), bool(nonuniform))
+
+
+def inspect_character(group, row: int, joint: int, tree: VisibleTree | None = None) -> Inspection:
+    """:func:`inspect` of ``joint`` of character ``row`` of a
+    :class:`game.anim.pose_store.CharacterGroup` (after animation and hierarchy
+    ran: its ``local_*``, ``world`` and ``clip`` are read)."""
+    model = group.model
+    local = folded_local(model.skeleton, group.local_t[row], group.local_q[row], group.local_s[row], joint)
+    return inspect(model, joint, local, group.world[row, joint], int(group.clip[row]), tree)

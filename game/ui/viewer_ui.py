@@ -1,0 +1,325 @@
+"""The inspection UI's state and input, without GL: timeline (scrub, jump,
+clip list), joint selection (click picking, keys walking the tree), the
+inspector panel, the motion trail, flip marks, the crossfade length and
+the points the orbit and follow cameras turn around.
+
+The timeline shows and scrubs the first character (a crowd's others keep
+their own times); clip changes from the list apply to every character,
+like the ``[`` / ``]`` keys.  Pixel coordinates are framebuffer pixels,
+origin bottom-left (as ``InputState`` and the renderer use).
+
+Keys handled here, before the systems see them:
+``TAB`` opens / closes the clip list (while open it takes UP / DOWN /
+PAGEUP / PAGEDOWN / HOME / END / RETURN / ESCAPE); ``CTRL+UP`` /
+``CTRL+DOWN`` / ``CTRL+LEFT`` / ``CTRL+RIGHT`` select the parent / first
+child / previous / next sibling joint; ``I`` the inspector, ``T`` the
+motion trail; ``O`` cycles the crossfade length.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from game.ui import camera_math, inspector, picking, timeline
+
+from game.analysis import diagnostics, trail
+CROSSFADES = (0.0, 0.1, 0.25, 0.5, 1.0)      # seconds, cycled by O
+NAVIGATION = {"CTRL+UP": "parent", "CTRL+DOWN": "child", "CTRL+LEFT": "previous",
+              "CTRL+RIGHT": "next"}
+FLIP_HIGHLIGHT_SECONDS = 0.1   # a joint is highlighted this close (s) to one of its flips
+PANEL_EVERY_FRAMES = 6         # the inspector's text is laid out again at most this often
+TRAIL_SPAN = 1.0               # seconds before and after now
+TRAIL_SAMPLES = 61             # samples over the trail's two seconds
+
+
+class ModelUi:
+    """Per-model data of the UI, built once (numpy only, thread-safe)."""
+
+    def __init__(self, model, library):
+        self.model = model
+        self.flips = diagnostics.model_flips(model)          # one FlipTable per clip
+        self.rows = timeline.clip_rows(model)
+        self.tree = inspector.VisibleTree(model.skeleton)
+        self.trails = trail.TrailSampler(model, library)
+
+
+class ViewerUi:
+    """State of the timeline, clip list, selection, inspector and trail."""
+
+    def __init__(self, viewer):
+        self.viewer = viewer
+        self.data: ModelUi | None = None
+        self.layout: timeline.TimelineLayout | None = None
+        self.list_layout: timeline.ClipListLayout | None = None
+        self.clip_list = timeline.ClipListState(0)
+        self.scrub = timeline.Scrub()
+        self.inspector_shown = False
+        self.trail_shown = False
+        self.user_selected = False      # a joint was picked or walked to (orbit turns around it)
+        self._panel = ([], None, -PANEL_EVERY_FRAMES)
+        self._frames = 0
+        self._ticks_for = None
+        self._ticks = np.zeros(0, np.int64)
+        self._size = None
+
+    # --- model and window
+    def install(self, data: ModelUi) -> None:
+        """A new model: its UI data; the selection starts again at the first joint."""
+        self.data = data
+        self.viewer.overlays.selected = 0
+        self.user_selected = self.inspector_shown = False
+        self.clip_list = timeline.ClipListState(len(data.model.clips))
+        self.scrub.cancel()
+        self._ticks_for = None
+        self._size = None
+        self._panel = ([], None, -PANEL_EVERY_FRAMES)
+
+    def set_size(self, width: int, height: int) -> None:
+        """The framebuffer is ``width`` x ``height`` pixels."""
+        rows = len(self.data.rows) if self.data else 0
+        size = (int(width), int(height), rows)
+        if size != self._size:
+            self._size = size
+            self.layout = timeline.TimelineLayout(width, height)
+            self.list_layout = timeline.ClipListLayout(self.layout, rows)
+            self._ticks_for = None
+
+    # --- what is shown
+    def playback(self):
+        return self.viewer.playback()
+
+    def selected_joint(self) -> int:
+        """Skeleton index of the selected joint (a visible one), -1 without joints."""
+        visible = self.viewer.model.skeleton.visible_indices() if self.viewer.model else []
+        if len(visible) == 0:
+            return -1
+        return int(visible[self.viewer.overlays.selected % len(visible)])
+
+    def selected_world(self, row: int = 0) -> np.ndarray | None:
+        """World position of the selected joint of character ``row``."""
+        joint = self.selected_joint()
+        group = self._group()
+        if joint < 0 or group is None or row >= group.count:
+            return None
+        return np.asarray(group.world[row, joint, :3, 3], np.float64)
+
+    def _group(self):
+        playback = self.playback()
+        return None if playback is None else playback.slot.group
+
+    # --- input
+    def take_keys(self, pressed: list[str]) -> list[str]:
+        """Apply the UI's keys; return the presses left for the systems."""
+        left = []
+        for key in pressed:
+            if not self._key(key):
+                left.append(key)
+        return left
+
+    def _key(self, key: str) -> bool:
+        playback = self.playback()
+        if playback is None:
+            return False
+        visible = self.list_layout.visible if self.list_layout else 1
+        consumed, picked = self.clip_list.key(key, visible)
+        if picked is not None:
+            self.choose_clip(picked)
+        if consumed:
+            return True
+        if key == "TAB":
+            self.clip_list.toggle(0 if playback.rest else playback.clip, visible)
+        elif key in NAVIGATION:
+            overlays = self.viewer.overlays
+            overlays.selected = inspector.navigate_selected(
+                self.viewer.model.skeleton, overlays.selected, NAVIGATION[key], self.data.tree)
+            self.user_selected = True
+        elif key == "I":
+            self.inspector_shown = not self.inspector_shown
+        elif key == "T":
+            self.trail_shown = not self.trail_shown
+        elif key == "O":
+            store = self.viewer.world.store
+            later = [c for c in CROSSFADES if c > store.crossfade + 1e-9]
+            store.crossfade = later[0] if later else CROSSFADES[0]
+        else:
+            return False
+        return True
+
+    def choose_clip(self, clip: int) -> None:
+        """Every character plays ``clip`` from its start (crossfaded)."""
+        from components.character.playback import Playback
+        import esper
+        self.viewer.world.activate()
+        for _, playback in esper.get_component(Playback):
+            playback.clip = clip
+            playback.seconds = 0.0
+
+    def press(self, x: float, y: float) -> bool:
+        """A left press: True when the timeline or the clip list takes it."""
+        playback = self.playback()
+        if self.layout is None or playback is None:
+            return False
+        if self.clip_list.is_open:
+            inside = self.list_layout is not None and self.list_layout.panel.contains(x, y)
+            picked = self.clip_list.click(self.list_layout, x, y)
+            if picked is not None:
+                self.choose_clip(picked)
+            if inside:
+                return True
+            if self.layout.hit(x, y) == "clip_name":
+                return True             # the press closed the list: do not open it again
+        if self.layout.hit(x, y) == "clip_name":
+            self.clip_list.toggle(0 if playback.rest else playback.clip, self.list_layout.visible)
+            return True
+        seconds = self.scrub.press(self.layout, x, y, playback.duration, playback.playing)
+        if seconds is None:
+            return False
+        playback.playing = False
+        playback.seconds = seconds
+        return True
+
+    def drag(self, x: float, y: float) -> None:
+        playback = self.playback()
+        if playback is not None and self.layout is not None:
+            seconds = self.scrub.drag(self.layout, x, playback.duration)
+            if seconds is not None:
+                playback.seconds = seconds
+
+    def release(self, x: float, y: float) -> None:
+        playback = self.playback()
+        if playback is not None and self.layout is not None:
+            seconds = self.scrub.release(self.layout, x, playback.duration)
+            if seconds is not None:
+                playback.seconds = seconds
+
+    def click(self, x: float, y: float) -> bool:
+        """A left click in the view: select the joint of the first character
+        under it (the inspector, trail and timeline show the first character).
+        True when one was picked."""
+        viewer, group = self.viewer, self._group()
+        if group is None or self.layout is None or group.count == 0:
+            return False
+        camera = viewer.camera
+        aspect = self.layout.width / max(self.layout.height, 1)
+        view_proj = camera_math.projection_matrix(camera, aspect) @ camera_math.view_matrix(camera)
+        visible = viewer.model.skeleton.visible_indices()
+        positions = group.world[0, :, :3, 3]
+        joint = picking.pick_joint(view_proj, positions, visible, x, y, self.layout.width,
+                                   self.layout.height)
+        if joint is None:
+            return False
+        viewer.overlays.selected = int(np.flatnonzero(visible == joint)[0])
+        self.user_selected = True
+        self.inspector_shown = True
+        return True
+
+    # --- camera points, every step
+    def camera_points(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(focus, follow): the selected joint once the user chose one, else the
+        model's centre; follow: the selected joint or the motion root."""
+        group = self._group()
+        if group is None or group.count == 0:
+            return None, None
+        camera = self.viewer.camera
+        centre = None
+        if camera.bounds_low is not None:
+            centre = (np.asarray(camera.bounds_low) + np.asarray(camera.bounds_high)) / 2
+        selected = self.selected_world()
+        if self.user_selected and selected is not None:
+            return selected, selected
+        from systems.animation import root_motion
+        root = int(root_motion.motion_roots(group)[group.clip[0]])
+        follow = np.asarray(group.world[0, root, :3, 3], np.float64) if group.joint_count else None
+        return centre, follow
+
+    # --- drawing data (the renderer calls these once per frame)
+    def timeline_state(self):
+        """Everything ``UiDraw.draw_timeline`` needs, or None."""
+        playback, data = self.playback(), self.data
+        if playback is None or data is None or self.layout is None:
+            return None
+        clip = playback.clip
+        real = clip < len(data.model.clips)
+        library = playback.slot.group.library
+        name = f"[{clip}] {data.model.clips[clip].name}" if real else "bind (rest) pose"
+        label = timeline.frame_label(playback.seconds, playback.duration, float(library.frame_seconds[clip]))
+        joint = self.selected_joint()
+        key = (clip, joint, self.layout.width)
+        if key != self._ticks_for:
+            source = data.model.clips[clip] if real else None
+            self._ticks = timeline.joint_ticks(self.layout, source, data.model.skeleton, joint) \
+                if joint >= 0 else np.zeros(0, np.int64)
+            self._all_flips = timeline.flip_pixels(self.layout, data.flips[clip], playback.duration) \
+                if real else None
+            self._joint_flips = timeline.flip_pixels(
+                self.layout, data.flips[clip], playback.duration,
+                timeline.folded_joints(data.model.skeleton, joint)) if real and joint >= 0 else None
+            self._ticks_for = key
+        return (self.layout, playback.seconds, playback.duration, name, label, self._ticks,
+                self._all_flips, self._joint_flips, self.scrub.active)
+
+    def panel_lines(self) -> list[str]:
+        """The inspector's lines (refreshed every PANEL_EVERY_FRAMES frames,
+        and at once when the joint or clip changes)."""
+        self._frames += 1
+        group, joint = self._group(), self.selected_joint()
+        if group is None or joint < 0 or self.data is None:
+            return []
+        lines, key, frame = self._panel
+        current = (joint, int(group.clip[0]))
+        if key != current or self._frames - frame >= PANEL_EVERY_FRAMES:
+            lines = inspector.inspect_character(group, 0, joint, self.data.tree).panel_lines()
+            self._panel = (lines, current, self._frames)
+        return lines
+
+    def trail(self):
+        """(points (n, 3), alpha (n,)) of the selected joint of the first
+        character over the past and next second, or None."""
+        playback, joint = self.playback(), self.selected_joint()
+        if not self.trail_shown or playback is None or joint < 0 or self.data is None:
+            return None
+        group = playback.slot.group
+        points, alpha, _ = self.data.trails.points(playback.clip, playback.seconds, joint,
+                                                   group.placement[playback.slot.row],
+                                                   span=TRAIL_SPAN, samples=TRAIL_SAMPLES,
+                                                   loop=playback.loop)
+        if self.viewer.world.store.in_place:
+            points = self._in_place(points, playback)
+        return points, alpha
+
+    def _in_place(self, points: np.ndarray, playback) -> np.ndarray:
+        """The trail as the character is shown in place: at every sample the
+        motion root's horizontal travel from where it is held is removed."""
+        from systems.animation import root_motion
+        group = playback.slot.group
+        row = playback.slot.row
+        root = int(root_motion.motion_roots(group)[playback.clip])
+        roots, _, _ = self.data.trails.points(playback.clip, playback.seconds, root,
+                                              group.placement[row], span=TRAIL_SPAN,
+                                              samples=TRAIL_SAMPLES, loop=playback.loop)
+        hold = group.hold[row] if not np.isnan(group.hold[row, 0]) else roots[len(roots) // 2]
+        offset = roots - hold
+        offset[:, 1] = 0.0
+        return points - offset
+
+    def trail_style(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(past (n,), keep (n - 1,)) for the trail's samples: which are where
+        the joint was (earlier in clip time, later when playing backwards),
+        and which segments to draw (not across a loop's wrap)."""
+        playback = self.playback()
+        if playback is None:
+            return None
+        times, offsets = trail.sample_times(playback.seconds, playback.duration, TRAIL_SPAN,
+                                            TRAIL_SAMPLES, playback.loop)
+        past = offsets < 0 if playback.speed >= 0 else offsets > 0
+        keep = np.diff(times) >= 0                     # a wrap runs back to the start
+        return past, keep
+
+    def flipping_joints(self) -> np.ndarray:
+        """Skeleton indices of visible joints of the first character within
+        FLIP_HIGHLIGHT_SECONDS of a sign flip or jump of their rotation keys."""
+        playback, data = self.playback(), self.data
+        if playback is None or data is None or playback.clip >= len(data.model.clips):
+            return np.zeros(0, np.int64)
+        near = data.flips[playback.clip].joints_near(playback.seconds, FLIP_HIGHLIGHT_SECONDS)
+        shown = {data.tree.visible_joint(int(j)) for j in near}
+        return np.array(sorted(j for j in shown if j >= 0), np.int64)

@@ -1,0 +1,190 @@
+"""Playback control system: keyboard commands for every character's playback.
+
+Reads the key presses of an :class:`~components.view.input_state.InputState`
+(``pressed``, in order; the input is not cleared here, the app calls
+``end_step``) and applies each one to every character that has a
+:class:`~components.character.playback.Playback` component:
+
+``SPACE``
+    toggle playing / paused.
+``LEFT`` / ``RIGHT``
+    only while paused: one frame (``library.frame_seconds[clip]``) back /
+    forward, landing on the frame grid ``k * frame_seconds`` (from a time
+    between two frames, the previous / next grid frame).  The last frame is
+    the last grid frame ``<= duration``.  Loop mode wraps: forward from the
+    last frame goes to 0, back from 0 goes to the last frame.  Clamp mode
+    clamps to [0, duration] (forward from the last grid frame reaches
+    ``duration`` itself when that is not on the grid).  **While playing
+    these keys do nothing** (time is moving anyway; pause first).
+``UP`` / ``PLUS``, ``DOWN`` / ``MINUS``
+    speed +/- 0.25, kept a multiple of 0.25 (``round(speed * 4) / 4``, so
+    no float drift; an off-grid speed snaps to the grid on the first press)
+    and clamped to [-8, 8].  Going through 0 to negative speeds plays
+    backwards.
+``HOME`` / ``END``
+    seconds = 0 / seconds = duration; the playing state is kept.  Paused,
+    END shows the last frame (the animation system holds [0, duration]
+    for paused characters); playing in loop mode, the next advance wraps
+    ``duration`` to the start (``duration + dt*speed`` -> ``dt*speed``).
+``BRACKETLEFT`` / ``BRACKETRIGHT``
+    previous / next clip, wrapping over the model's real clips
+    ``0 .. clip_count - 1`` (never the rest pose), seconds reset to 0.
+    Nothing when the model has fewer than 2 clips.  From the rest pose
+    (``P``) it leaves rest-pose mode, counting from the remembered clip.
+``L``
+    toggle loop / clamp.
+``P``
+    toggle the rest (bind) pose: the clip becomes ``library.clip_count``
+    (seconds 0) and the previous clip and time are remembered in a
+    :class:`RestMemory` component on the character; pressing ``P`` again
+    restores them.  A character already on the rest pose without a memory
+    (spawned so) goes to clip 0; a model without clips stays at rest.
+
+Other keys are ignored.  Runs at :data:`PRIORITY` 25: after camera control
+(30) and before animation (20), so the changes are seen by this step's
+advance and sampling.
+"""
+from __future__ import annotations
+
+import math
+
+import esper
+
+from components.view.input_state import InputState
+from components.character.playback import Playback
+
+PRIORITY = 25
+
+SPEED_STEP = 0.25
+SPEED_LIMIT = 8.0
+
+# Fraction of a frame within which a time counts as being on a frame.
+_GRID_TOLERANCE = 1e-6
+
+
+def frame_number(seconds: float, frame_seconds: float) -> int:
+    """The frame shown at ``seconds``: ``seconds / frame_seconds`` rounded
+    to the nearest integer (halves round up), robust to float error such as
+    ``0.30000000000000004 / 0.1``.  0 for a non-positive frame interval."""
+    if not frame_seconds > 0:
+        return 0
+    return math.floor(seconds / frame_seconds + 0.5 + _GRID_TOLERANCE)
+
+
+def step_frame(seconds: float, frame_seconds: float, duration: float, loop: bool,
+               direction: int) -> float:
+    """The time one frame forward (``direction`` +1) or back (-1) from ``seconds``.
+
+    Lands on ``k * frame_seconds``; loop mode wraps over the frames
+    ``0 .. last`` (the last grid frame ``<= duration``), clamp mode clamps
+    to [0, duration].  A zero-length clip (the rest pose) stays at 0.
+    """
+    if not duration > 0:
+        return 0.0
+    if not frame_seconds > 0:
+        return min(max(seconds, 0.0), duration)
+    q = seconds / frame_seconds
+    nearest = round(q)
+    if abs(q - nearest) <= _GRID_TOLERANCE:
+        target = nearest + direction
+    else:
+        target = math.floor(q) + (1 if direction > 0 else 0)
+    last = math.floor(duration / frame_seconds + _GRID_TOLERANCE)
+    if loop:
+        if target > last:
+            target = 0
+        elif target < 0:
+            target = last
+    elif target > last:
+        return duration
+    elif target < 0:
+        return 0.0
+    return min(target * frame_seconds, duration)
+
+
+def step_speed(speed: float, delta: float) -> float:
+    """``speed + delta`` kept a multiple of 0.25 and within [-8, 8]."""
+    speed = round((speed + delta) / SPEED_STEP) * SPEED_STEP
+    return float(min(max(speed, -SPEED_LIMIT), SPEED_LIMIT)) + 0.0   # + 0.0: no -0.0
+
+
+class RestMemory:
+    """On a character showing the rest pose via ``P``: what to go back to."""
+
+    __slots__ = ("clip", "seconds")
+
+    def __init__(self, clip: int, seconds: float):
+        self.clip = clip
+        self.seconds = seconds
+
+
+class PlaybackControlSystem(esper.Processor):
+    """Applies the step's key presses to every character's playback."""
+
+    def __init__(self, input_state: InputState):
+        self.input = input_state
+
+    def process(self, dt: float) -> None:
+        keys = list(self.input.pressed)
+        if not keys:
+            return
+        characters = list(esper.get_component(Playback))   # RestMemory changes the cache
+        for key in keys:
+            for entity, playback in characters:
+                self.apply(entity, playback, key)
+
+    def apply(self, entity: int, playback: Playback, key: str) -> None:
+        """Apply one key to one character."""
+        if key == "SPACE":
+            playback.playing = not playback.playing
+        elif key in ("LEFT", "RIGHT"):
+            if not playback.playing:
+                clip = playback.clip
+                frame = float(playback.slot.group.library.frame_seconds[clip])
+                playback.seconds = step_frame(playback.seconds, frame, playback.duration,
+                                              playback.loop, 1 if key == "RIGHT" else -1)
+        elif key in ("UP", "PLUS"):
+            playback.speed = step_speed(playback.speed, SPEED_STEP)
+        elif key in ("DOWN", "MINUS"):
+            playback.speed = step_speed(playback.speed, -SPEED_STEP)
+        elif key == "HOME":
+            playback.seconds = 0.0
+        elif key == "END":
+            playback.seconds = playback.duration
+        elif key in ("BRACKETLEFT", "BRACKETRIGHT"):
+            self._switch_clip(entity, playback, 1 if key == "BRACKETRIGHT" else -1)
+        elif key == "L":
+            playback.loop = not playback.loop
+        elif key == "P":
+            self._toggle_rest(entity, playback)
+
+    def _switch_clip(self, entity: int, playback: Playback, direction: int) -> None:
+        count = playback.slot.group.library.clip_count
+        if count < 2:
+            return
+        clip = playback.clip
+        if clip >= count:                      # rest pose: count from the remembered clip
+            memory = esper.try_component(entity, RestMemory)
+            if memory is not None:
+                esper.remove_component(entity, RestMemory)
+                clip = memory.clip
+            else:
+                clip = -1 if direction > 0 else count   # -> 0 forward, count - 1 back
+        playback.clip = (clip + direction) % count
+        playback.seconds = 0.0
+
+    def _toggle_rest(self, entity: int, playback: Playback) -> None:
+        count = playback.slot.group.library.clip_count
+        memory = esper.try_component(entity, RestMemory)
+        if playback.rest:
+            if memory is not None:
+                esper.remove_component(entity, RestMemory)
+                playback.clip = memory.clip
+                playback.seconds = memory.seconds
+            elif count:
+                playback.clip = 0
+                playback.seconds = 0.0
+            return
+        esper.add_component(entity, RestMemory(playback.clip, playback.seconds))
+        playback.clip = count
+        playback.seconds = 0.0

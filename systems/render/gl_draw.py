@@ -1,0 +1,278 @@
+"""Small OpenGL drawing helpers over pyglet's GL bindings (imports GL: only
+the window and the offscreen renderer import this module).
+
+* :class:`LineBuffer`: coloured segments (one dynamic buffer, one draw call).
+* :class:`CubeInstances`: a unit cube drawn once per instance with
+  ``glDrawArraysInstanced`` (per-instance centre, size and colour).
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+
+import numpy as np
+from pyglet import gl
+from pyglet.graphics.shader import Shader, ShaderProgram
+
+SHADERS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "assets", "shaders")
+
+
+def load_program(name: str) -> ShaderProgram:
+    """Compile ``assets/shaders/<name>.vert`` and ``.frag``."""
+    sources = []
+    for kind in ("vert", "frag"):
+        with open(os.path.join(SHADERS, f"{name}.{kind}")) as handle:
+            sources.append(Shader(handle.read(), "vertex" if kind == "vert" else "fragment"))
+    return ShaderProgram(*sources)
+
+
+def set_matrix(program: ShaderProgram, name: str, matrix: np.ndarray) -> None:
+    """Upload a numpy 4x4 (column vectors) as a GLSL mat4 (column-major)."""
+    program[name] = tuple(float(x) for x in np.asarray(matrix).flatten(order="F"))
+
+
+class _Buffer:
+    """One GL array buffer that grows as needed (float32 data)."""
+
+    def __init__(self):
+        self.id = gl.GLuint()
+        gl.glGenBuffers(1, ctypes.byref(self.id))
+        self.capacity = 0
+
+    def upload(self, data: np.ndarray) -> None:
+        data = np.ascontiguousarray(data, dtype=np.float32)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.id)
+        if data.nbytes > self.capacity:
+            self.capacity = max(data.nbytes, 2 * self.capacity, 1024)
+            gl.glBufferData(gl.GL_ARRAY_BUFFER, self.capacity, None, gl.GL_DYNAMIC_DRAW)
+        if data.nbytes:
+            gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, data.nbytes, data.ctypes.data)
+
+    def delete(self) -> None:
+        if self.id.value:
+            gl.glDeleteBuffers(1, ctypes.byref(self.id))
+            self.id = gl.GLuint()
+
+
+def _attribute(program: ShaderProgram, name: str, size: int, stride: int, offset: int,
+               divisor: int = 0) -> None:
+    location = gl.glGetAttribLocation(program.id, name.encode())
+    if location < 0:
+        return
+    gl.glEnableVertexAttribArray(location)
+    gl.glVertexAttribPointer(location, size, gl.GL_FLOAT, gl.GL_FALSE, stride, ctypes.c_void_p(offset))
+    gl.glVertexAttribDivisor(location, divisor)
+
+
+class _VertexArray:
+    def __init__(self):
+        self.id = gl.GLuint()
+        gl.glGenVertexArrays(1, ctypes.byref(self.id))
+
+    def bind(self) -> None:
+        gl.glBindVertexArray(self.id)
+
+    def delete(self) -> None:
+        if self.id.value:
+            gl.glDeleteVertexArrays(1, ctypes.byref(self.id))
+            self.id = gl.GLuint()
+
+
+_WIDE_LINES = [True]
+
+
+def _line_width(width: float) -> None:
+    """Wide lines where the driver allows them (core profiles may refuse > 1)."""
+    if width != 1.0 and not _WIDE_LINES[0]:
+        return
+    try:
+        gl.glLineWidth(width)
+    except gl.GLException:
+        _WIDE_LINES[0] = False
+
+
+class LineBuffer:
+    """Segments with per-vertex RGBA colour: ``set(points (2n, 3), colors (2n, 4))``."""
+
+    def __init__(self, program: ShaderProgram):
+        self.program = program
+        self.vao = _VertexArray()
+        self.buffer = _Buffer()
+        self.count = 0
+        self.vao.bind()
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.buffer.id)
+        self.buffer.upload(np.zeros((1, 7)))
+        _attribute(program, "position", 3, 28, 0)
+        _attribute(program, "color", 4, 28, 12)
+        gl.glBindVertexArray(0)
+
+    def set(self, points: np.ndarray, colors: np.ndarray) -> None:
+        points = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+        colors = np.broadcast_to(np.asarray(colors, dtype=np.float32), (len(points), 4))
+        self.buffer.upload(np.hstack([points, colors]))
+        self.count = len(points)
+
+    def draw(self, width: float = 1.0) -> None:
+        if self.count == 0:
+            return
+        self.vao.bind()
+        _line_width(width)
+        gl.glDrawArrays(gl.GL_LINES, 0, self.count)
+        _line_width(1.0)
+        gl.glBindVertexArray(0)
+
+    def delete(self) -> None:
+        self.buffer.delete()
+        self.vao.delete()
+
+
+def _cube_vertices() -> np.ndarray:
+    """36 vertices (corner xyz in [-0.5, 0.5], normal xyz) of a unit cube."""
+    rows = []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            normal = np.zeros(3)
+            normal[axis] = sign
+            u, v = [a for a in range(3) if a != axis]
+            quad = []
+            for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                corner = np.zeros(3)
+                corner[axis] = 0.5 * sign
+                corner[u], corner[v] = 0.5 * du, 0.5 * dv
+                quad.append(corner)
+            for k in (0, 1, 2, 0, 2, 3):
+                rows.append(np.concatenate([quad[k], normal]))
+    return np.array(rows, dtype=np.float32)
+
+
+class CubeInstances:
+    """A cube per instance: ``set(centers (n, 3), sizes (n,), colors (n, 3))``."""
+
+    def __init__(self, program: ShaderProgram):
+        self.program = program
+        self.vao = _VertexArray()
+        self.mesh = _Buffer()
+        self.instances = _Buffer()
+        self.count = 0
+        self.vao.bind()
+        self.mesh.upload(_cube_vertices())
+        _attribute(program, "corner", 3, 24, 0)
+        _attribute(program, "normal", 3, 24, 12)
+        self.instances.upload(np.zeros((1, 7)))
+        _attribute(program, "center", 3, 28, 0, divisor=1)
+        _attribute(program, "size", 1, 28, 12, divisor=1)
+        _attribute(program, "color", 3, 28, 16, divisor=1)
+        gl.glBindVertexArray(0)
+
+    def set(self, centers: np.ndarray, sizes, colors: np.ndarray) -> None:
+        centers = np.asarray(centers, dtype=np.float32).reshape(-1, 3)
+        n = len(centers)
+        sizes = np.broadcast_to(np.asarray(sizes, dtype=np.float32), (n,))[:, None]
+        colors = np.broadcast_to(np.asarray(colors, dtype=np.float32), (n, 3))
+        self.instances.upload(np.hstack([centers, sizes, colors]))
+        self.count = n
+
+    def draw(self) -> None:
+        if self.count == 0:
+            return
+        self.vao.bind()
+        gl.glDrawArraysInstanced(gl.GL_TRIANGLES, 0, 36, self.count)
+        gl.glBindVertexArray(0)
+
+    def delete(self) -> None:
+        self.mesh.delete()
+        self.instances.delete()
+        self.vao.delete()
+
+
+class MeshBuffer:
+    """One triangle mesh: positions, normals, 4 joint indices and 4 weights
+    per vertex (static), and its index buffer; drawn instanced."""
+
+    def __init__(self, program: ShaderProgram, vertices, normals, joints, weights, faces, uvs=None):
+        self.program = program
+        self.vao = _VertexArray()
+        self.data = _Buffer()
+        self.vao.bind()
+        rows = np.hstack([np.asarray(vertices, np.float32), np.asarray(normals, np.float32),
+                          np.asarray(joints, np.float32), np.asarray(weights, np.float32)])
+        self.data.upload(rows)
+        for name, size, offset in (("position", 3, 0), ("normal", 3, 12), ("joints", 4, 24),
+                                   ("weights", 4, 40)):
+            _attribute(program, name, size, 56, offset)
+        self.heat = _Buffer()
+        self.heat.upload(np.zeros(len(rows), np.float32))
+        _attribute(program, "heat", 1, 4, 0)
+        self.uv = _Buffer()
+        self.uv.upload(np.zeros((len(rows), 2), np.float32) if uvs is None else np.asarray(uvs, np.float32))
+        _attribute(program, "uv", 2, 8, 0)
+        self.indices = gl.GLuint()
+        gl.glGenBuffers(1, ctypes.byref(self.indices))
+        gl.glBindBuffer(gl.GL_ELEMENT_ARRAY_BUFFER, self.indices)
+        index = np.ascontiguousarray(faces, dtype=np.uint32)
+        gl.glBufferData(gl.GL_ELEMENT_ARRAY_BUFFER, index.nbytes, index.ctypes.data, gl.GL_STATIC_DRAW)
+        self.count = index.size
+        gl.glBindVertexArray(0)
+
+    def set_heat(self, values: np.ndarray) -> None:
+        """Per-vertex values in [0, 1] for the weights view."""
+        self.heat.upload(np.asarray(values, np.float32))
+
+    def draw(self, instances: int = 1) -> None:
+        """One draw call for ``instances`` copies (gl_InstanceID picks the palette row)."""
+        self.vao.bind()
+        gl.glDrawElementsInstanced(gl.GL_TRIANGLES, self.count, gl.GL_UNSIGNED_INT, None, instances)
+        gl.glBindVertexArray(0)
+
+    def delete(self) -> None:
+        self.data.delete()
+        self.heat.delete()
+        self.uv.delete()
+        if self.indices.value:
+            gl.glDeleteBuffers(1, ctypes.byref(self.indices))
+            self.indices = gl.GLuint()
+        self.vao.delete()
+
+
+class PaletteTexture:
+    """Joint matrices of many instances for the skinning shader: an RGBA32F
+    texture, one row per instance, one column of a (column-major) 4x4 per
+    texel, read with texelFetch(ivec2(4 * matrix + column, instance))."""
+
+    def __init__(self):
+        self.texture = gl.GLuint()
+        gl.glGenTextures(1, ctypes.byref(self.texture))
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+        for parameter in (gl.GL_TEXTURE_MIN_FILTER, gl.GL_TEXTURE_MAG_FILTER):
+            gl.glTexParameteri(gl.GL_TEXTURE_2D, parameter, gl.GL_NEAREST)
+        self.size = (0, 0)
+        limit = gl.GLint()
+        gl.glGetIntegerv(gl.GL_MAX_TEXTURE_SIZE, ctypes.byref(limit))
+        self.max_size = int(limit.value)
+
+    def upload(self, matrices: np.ndarray) -> None:
+        """``matrices`` (n, M, 4, 4) (or (M, 4, 4): one instance), column
+        vectors; n and 4 * M must not exceed ``max_size`` (draw in chunks)."""
+        matrices = np.asarray(matrices, np.float32)
+        if matrices.ndim == 3:
+            matrices = matrices[None]
+        rows = np.ascontiguousarray(np.swapaxes(matrices, -1, -2)).reshape(len(matrices), -1, 4)
+        size = (rows.shape[1], rows.shape[0])
+        gl.glActiveTexture(gl.GL_TEXTURE0)             # the palette's unit: never disturb unit 1
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+        if size != self.size:
+            self.size = size
+            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGBA32F, size[0], size[1], 0, gl.GL_RGBA,
+                            gl.GL_FLOAT, rows.ctypes.data)
+        else:
+            gl.glTexSubImage2D(gl.GL_TEXTURE_2D, 0, 0, 0, size[0], size[1], gl.GL_RGBA, gl.GL_FLOAT,
+                               rows.ctypes.data)
+
+    def bind(self, unit: int = 0) -> None:
+        gl.glActiveTexture(gl.GL_TEXTURE0 + unit)
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+
+    def delete(self) -> None:
+        if self.texture.value:
+            gl.glDeleteTextures(1, ctypes.byref(self.texture))
+            self.texture = gl.GLuint()
