@@ -18,6 +18,8 @@ import pytest
 import builders
 from game.anim import kernels
 from game.anim.clip_library import ClipLibrary
+from game.anim import clock
+from systems import stages
 from systems.animation import animation
 Q0 = builders.axis_angle([0, 0, 1], 0)
 Q90 = builders.axis_angle([0, 0, 1], 90)
@@ -171,8 +173,7 @@ def test_mixed_clips_in_one_group(world):
 
 def test_animation_runs_before_hierarchy(world):
     assert world.system_order() == ["AnimationSystem", "HierarchySystem"]
-    from systems.animation import hierarchy
-    assert animation.PRIORITY > hierarchy.PRIORITY
+    assert stages.STEP_ORDER.index(stages.ANIMATE) < stages.STEP_ORDER.index(stages.PROPAGATE)
 
 
 def test_numpy_and_kernel_agree_on_a_real_file_with_uneven_tracks(models):
@@ -219,8 +220,8 @@ def test_compiled_advance_matches_the_numpy_advance():
             name = list(change)[step % 4]
             for group in groups:
                 getattr(group, name)[row] = change[name]
-        animation.advance(groups[0], dt, reference=False)
-        animation.advance(groups[1], dt, reference=True)
+        clock.advance(groups[0], dt, reference=False)
+        clock.advance(groups[1], dt, reference=True)
         assert np.array_equal(groups[0].seconds, groups[1].seconds), step
     assert np.all((groups[0].seconds >= 0) & (groups[0].seconds <= 2.0))
 

@@ -18,6 +18,7 @@ import pytest
 from components.view.camera import Camera
 from components.view.input_state import InputState
 from game.ui import camera_math as cm
+from systems import stages
 from systems.control import camera_control
 from systems.control.camera_control import CameraControlSystem
 
@@ -32,7 +33,7 @@ def camera_world():
     previous = esper.current_world
     name = f"camera-test-{os.getpid()}-{next(_worlds)}"
     esper.switch_world(name)
-    esper.add_processor(CameraControlSystem(), priority=camera_control.PRIORITY)
+    esper.add_processor(CameraControlSystem())
     yield name
     esper.switch_world(previous if previous != name else "default")
     esper.delete_world(name)
@@ -768,8 +769,8 @@ def test_orbit_then_fly_continues_from_the_orbit_eye(camera_world):
 
 # --- the module -------------------------------------------------------------
 
-def test_priority_runs_before_animation_and_hierarchy():
-    assert camera_control.PRIORITY == 30
+def test_runs_first_in_the_control_stage():
+    assert CameraControlSystem.STAGE == stages.CONTROL
 
 
 def test_no_window_or_gl_import():

@@ -9,6 +9,7 @@ import builders
 from components.character.playback import Character, Playback
 from game.anim import crossfade
 from game.app.world import World
+from game.anim import root_motion as anim_root_motion
 from systems.animation import hierarchy, root_motion
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STEP = 1 / 120
@@ -156,7 +157,7 @@ def test_in_place_holds_the_root_where_it_was_and_keeps_the_body_intact():
         group, other = next(iter(world.store)), next(iter(free.store))
         world.store.in_place = True
         moved = root_motion.RootMotionSystem(world.store)
-        root = int(root_motion.motion_roots(group)[0])
+        root = int(anim_root_motion.motion_roots(group)[0])
         assert model.skeleton.names[root] == "Hips"
         moved.process(0.0)
         assert np.array_equal(group.world[0], other.world[0])     # switching on: no jump
@@ -194,7 +195,7 @@ def test_the_motion_root_is_the_shallowest_joint_that_really_moves():
     try:
         world.spawn(builders.model(skel, [walk]))
         group = next(iter(world.store))
-        assert root_motion.motion_roots(group).tolist() == [1, 0]     # walk, rest pose
+        assert anim_root_motion.motion_roots(group).tolist() == [1, 0]     # walk, rest pose
     finally:
         world.close()
 

@@ -25,6 +25,7 @@ import builders
 from components.character.joint import Joint
 from components.character.transform import WorldTransform
 from game.core import vqs
+from game.anim import propagation
 from systems.animation import hierarchy
 RZ = builders.axis_angle([0, 0, 1], 90)
 RX = builders.axis_angle([1, 0, 0], 90)
@@ -118,7 +119,7 @@ def test_unanimated_nonuniform_rest_matrix_is_used_exactly(world):
     # j4 = j2 + 2 * diag(1,3,1) (0, 2, 0) where j2 = (12,0,0) + 2 * (1, 0, 0)
     assert group.world[0, 4, :3, 3] == pytest.approx([14, 12, 0])
     group.world[:] = 0
-    hierarchy.propagate_numpy(group)
+    propagation.propagate_numpy(group)
     assert group.world[0, 4, :3, 3] == pytest.approx([14, 12, 0])
 
 
@@ -130,5 +131,5 @@ def test_world_transform_component_reads_current_values(world):
     from components.character.playback import Character
     joints = esper.component_for_entity(character, Character).joints
     esper.component_for_entity(joints[0], Transform).translation = [0, 0, 0]
-    hierarchy.propagate(group)
+    propagation.propagate(group)
     assert esper.component_for_entity(joints[1], WorldTransform).translation == pytest.approx([2, 0, 0])

@@ -11,6 +11,7 @@ from game.ui import inspector
 from game.core import vqs
 from game.anim.clip_library import ClipLibrary
 from game.ui.inspector import euler_xyz_from_quat, navigate, navigate_selected, quat_from_euler_xyz
+from game.anim import posing
 from game.anim.pose_store import CharacterGroup
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -140,11 +141,9 @@ def test_navigate_edge_cases(tree_skeleton):
 
 def posed(model, clip, seconds):
     """One character at ``seconds``, sampled and propagated (as the systems do)."""
-    from systems.animation import animation, hierarchy
     group = CharacterGroup(model, ClipLibrary.for_model(model))
     group.add(clip, seconds, playing=False, loop=False)
-    animation.sample(group)
-    hierarchy.propagate(group)
+    posing.pose(group)
     return group
 
 
@@ -277,14 +276,12 @@ def test_hidden_helpers_are_folded_into_the_visible_joint(pivots):
 
 
 def test_float32_poses_as_in_the_viewer(mocap):
-    from systems.animation import animation, hierarchy
     library = ClipLibrary.for_model(mocap)
     joint = mocap.skeleton.names.index("LeftForeArm")
     exact = inspector.inspect_character(posed(mocap, 0, 1.0), 0, joint)
     group = CharacterGroup(mocap, library, np.float32)
     group.add(0, 1.0, playing=False, loop=False)
-    animation.sample(group)
-    hierarchy.propagate(group)
+    posing.pose(group)
     info = inspector.inspect_character(group, 0, joint)
     assert info.world_t.dtype == np.float64 and info.local_q.dtype == np.float64
     assert np.allclose(info.world_t, exact.world_t, rtol=1e-5, atol=1e-4 * 40)

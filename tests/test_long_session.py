@@ -14,7 +14,7 @@ import tracemalloc
 import pytest
 
 from game.app.viewer import STEP, Viewer
-from systems.control.playback_control import frame_number
+from game.anim.clock import frame_number
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MODELS = os.path.join(ROOT, "assets", "models")

@@ -18,9 +18,12 @@ import builders
 from components.view.input_state import InputState
 from components.character.playback import Playback
 from game.core.model import Clip
+from game.anim import clock
 from systems.animation import animation
 from systems.control import playback_control
-from systems.control.playback_control import PRIORITY, PlaybackControlSystem, RestMemory, frame_number
+from game.anim.clock import frame_number
+from systems import stages
+from systems.control.playback_control import PlaybackControlSystem, RestMemory
 
 
 def clip(duration, tps, translation, name):
@@ -58,7 +61,7 @@ def press(world, *keys):
 def with_control(world):
     """Add a control system to the world's systems; return its input."""
     state = InputState()
-    world.add_system(PlaybackControlSystem(state), PRIORITY)
+    world.add_system(PlaybackControlSystem(state))
     return state
 
 
@@ -497,8 +500,8 @@ def test_same_presses_each_step_until_the_app_clears_them(world):
     assert playback.speed == 1.5
 
 
-def test_priority_runs_between_camera_control_and_animation(world):
-    assert animation.PRIORITY < PRIORITY < 30
+def test_runs_in_the_control_stage_before_animation(world):
+    assert PlaybackControlSystem.STAGE == stages.CONTROL
     with_control(world)
     assert world.system_order() == ["PlaybackControlSystem", "AnimationSystem", "HierarchySystem"]
 
@@ -509,7 +512,7 @@ def test_module_does_not_import_pyglet_or_gl():
 
 
 def test_pure_helpers():
-    step = playback_control.step_frame
+    step = clock.step_frame
     assert step(0.5, 0.25, 1.0, True, +1) == 0.75
     assert step(0.0, 0.25, 0.0, True, +1) == 0.0          # zero-length clip
     assert step(0.0, 0.25, 1.0, False, -1) == 0.0

@@ -17,7 +17,7 @@ from game.ui import camera_math, viewer_ui
 
 from game.analysis import diagnostics
 from game.app.viewer import STEP, Viewer
-from systems.animation import root_motion
+from game.anim import root_motion
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")          # 1 clip, 2752 frames, 38 joints
 MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips: reference, walk, arms_up x4
@@ -570,7 +570,7 @@ def test_an_unknown_joint_given_at_start_is_reported():
         viewer._future.result(timeout=60)
         viewer.tick(0.0)
         assert viewer.character is not None
-        assert "NoSuchJoint" in viewer.status and "NoSuchJoint" in viewer.error
+        assert "NoSuchJoint" in viewer.status and "NoSuchJoint" in str(viewer.error)
         assert "previous model" not in viewer.status
     finally:
         viewer.close()

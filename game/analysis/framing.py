@@ -1,7 +1,7 @@
 """How big a model is: the box the visible skeleton sweeps over a clip.
 
-Computed without esper on a private :class:`CharacterGroup` (so it can run
-in the loading thread): one row per sample time, through the same kernels.
+Computed without esper (so it can run in the loading thread), posed by
+:func:`game.anim.posing.pose_at` through the same kernels as the characters.
 """
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 from game.anim.clip_library import ClipLibrary
 from game.core.model import Model
-from game.anim.pose_store import CharacterGroup
+from game.anim import posing
 
 MIN_SIZE = 1e-3
 
@@ -25,14 +25,9 @@ def _mesh_points(model: Model) -> np.ndarray:
 
 def sample_positions(model: Model, library: ClipLibrary, clip: int, samples: int = 64) -> np.ndarray:
     """World positions (samples, J, 3) of every joint at evenly spaced times of ``clip``."""
-    from systems.animation import animation, hierarchy
-    group = CharacterGroup(model, library)
     duration = library.durations[clip]
-    for seconds in np.linspace(0.0, duration, samples if duration > 0 else 1):
-        group.add(clip, float(seconds), playing=False, loop=False)
-    animation.sample(group)
-    hierarchy.propagate(group)
-    return group.world[:, :, :3, 3].copy()
+    times = np.linspace(0.0, duration, samples if duration > 0 else 1)
+    return posing.pose_at(model, clip, times, library).world[:, :, :3, 3].copy()
 
 
 def skeleton_bounds(model: Model, library: ClipLibrary, clip: int) -> tuple[np.ndarray, np.ndarray]:

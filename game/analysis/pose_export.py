@@ -1,8 +1,7 @@
 """``--export-poses``: world poses of a clip at given times, as JSON.
 
-Sampled through the real world and systems: one paused character per
-requested time, times clamped to [0, duration] (no looping), one step with
-``dt = 0``.  Positions are in the model's own units and axes (the transform
+Posed by :func:`game.anim.posing.pose_at` (the kernels the characters use):
+one row per requested time, times clamped to [0, duration] (no looping).  Positions are in the model's own units and axes (the transform
 above the skeleton included); rotations are unit quaternions w, x, y, z with
 w >= 0.  Hidden FBX helper joints are left out; parents refer to the
 exported list.
@@ -14,25 +13,20 @@ import os
 
 import numpy as np
 
+from game.anim import posing
+from game.anim.clip_library import ClipLibrary
 from game.core import vqs
-from game.core.errors import ModelError
+from game.core.errors import ModelError, OutputError
 from game.core.model import Model
-from game.app.world import World
 
 
 def sample_world(model: Model, clip: int, times: list[float]) -> tuple[np.ndarray, list[float]]:
     """World matrices (T, J, 4, 4) at ``times`` (clamped) and the clamped times."""
     duration = model.clips[clip].duration if clip >= 0 else 0.0
     clamped = [min(max(float(t), 0.0), duration) for t in times]
-    world = World()
-    try:
-        for seconds in clamped:
-            world.spawn(model, clip if clip >= 0 else None, seconds=seconds, loop=False)
-        world.step(0.0)
-        group = world.store.group_for(model)
-        return group.world.copy(), clamped
-    finally:
-        world.close()
+    library = ClipLibrary.for_model(model)
+    index = clip if clip >= 0 else library.clip_count          # no clip: the rest pose
+    return posing.pose_at(model, index, clamped, library).world.copy(), clamped
 
 
 def export_poses(model: Model, clip: int, times: list[float]) -> dict:
@@ -66,4 +60,4 @@ def write_json(data: dict, out: str) -> None:
         with open(out, "w") as handle:
             handle.write(text + "\n")
     except OSError as exc:
-        raise ModelError(out, f"cannot write the pose file ({exc.strerror})") from exc
+        raise OutputError(out, f"cannot write the pose file ({exc.strerror})") from exc

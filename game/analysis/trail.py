@@ -1,15 +1,14 @@
 """Motion trail of one joint: its world positions over a window of clip time.
 
-Computed without esper, like :func:`game.analysis.framing.sample_positions`: a
-private :class:`~game.anim.pose_store.CharacterGroup` with one row per sample
-time, run through the same sampling and propagation kernels as the
-characters (:func:`systems.animation.animation.sample`, :func:`systems.animation.hierarchy.propagate`).
+Computed without esper by :func:`game.anim.posing.pose_at`: a private group
+with one row per sample time, run through the same sampling and
+propagation kernels as the characters.
 
 Times are **seconds** of clip time; positions are world units of the model
 (after the character's ``placement``).  The window is ``[now - span, now +
 span]`` with ``now`` clamped to [0, duration].  Samples inside the clip are
 used as they are; samples outside it are wrapped into [0, duration) in loop
-mode (``mod duration``, as :func:`systems.animation.animation.advance` does when
+mode (``mod duration``, as :func:`game.anim.clock.advance` does when
 playing) or clamped to [0, duration] in clamp mode (the ends hold).  A
 clip of zero duration (and the rest pose) samples 0 everywhere.
 """
@@ -19,7 +18,7 @@ import numpy as np
 
 from game.anim.clip_library import ClipLibrary
 from game.core.model import Model
-from game.anim.pose_store import CharacterGroup
+from game.anim import posing
 
 
 def sample_times(seconds: float, duration: float, span: float, samples: int, loop: bool):
@@ -60,19 +59,11 @@ class TrailSampler:
 
     def __init__(self, model: Model, library: ClipLibrary | None = None):
         self.model = model
-        self.library = library if library is not None else (
-            model.library if model.library is not None else ClipLibrary.for_model(model))
-        self.group = CharacterGroup(model, self.library)
+        self.library = library if library is not None else ClipLibrary.for_model(model)
+        self.group = None            # the posed rows, reused while the sample count stays
         self._key = None
         self._result = None
         self._joints: dict = {}      # joint -> its (points, alpha, future) of ``_result``
-
-    def _rows(self, count: int) -> CharacterGroup:
-        if self.group.count != count:
-            self.group = CharacterGroup(self.model, self.library)
-            for _ in range(count):
-                self.group.add(0, 0.0, playing=False, loop=False)
-        return self.group
 
     def points(self, clip: int, seconds: float, joint: int, placement=None, span: float = 1.0,
                samples: int = 61, loop: bool = True):
@@ -96,16 +87,10 @@ class TrailSampler:
 
     def _compute(self, clip, seconds, placement, span, samples, loop):
         """(positions (n, J, 3) of every joint, alpha, future) at the trail's times."""
-        from systems.animation import animation, hierarchy
         duration = float(self.library.durations[clip])
         times, offsets = sample_times(seconds, duration, span, samples, loop)
-        group = self._rows(len(times))
-        group.clip[:] = clip
-        group.seconds[:] = times
-        group.placement[:] = placement
-        animation.sample(group)
-        hierarchy.propagate(group)
-        positions = group.world[:, :, :3, 3].astype(np.float64)
+        self.group = posing.pose_at(self.model, clip, times, self.library, placement, group=self.group)
+        positions = self.group.world[:, :, :3, 3].astype(np.float64)
         return positions, fade(offsets, span), offsets > 0
 
 

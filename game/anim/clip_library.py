@@ -13,6 +13,7 @@ one step either way, and by ``searchsorted`` for uneven tracks.
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -221,15 +222,37 @@ def _slerp_pairs(values: np.ndarray):
     return theta, inv_sin, sign
 
 
+# Packed clips are derived data: kept here, per model object, not on the model.
+# Weak keys: a model's library goes when the model does.
+_LIBRARIES: "weakref.WeakKeyDictionary[Model, ClipLibrary]" = weakref.WeakKeyDictionary()
+
+
+def attach(model: Model, library: "ClipLibrary") -> None:
+    """Use ``library`` (packed elsewhere: the import worker, the cache) for ``model``."""
+    _LIBRARIES[model] = library
+
+
+def attached(model: Model) -> "ClipLibrary | None":
+    """The library packed for ``model`` so far, or None (nothing built yet)."""
+    return _LIBRARIES.get(model)
+
+
+def forget(model: Model) -> None:
+    """Drop ``model``'s library (its arrays changed: it is rebuilt on next use)."""
+    _LIBRARIES.pop(model, None)
+
+
 class ClipLibrary:
     """A model's clips (plus the rest pose) ready to sample."""
 
     @classmethod
     def for_model(cls, model: Model) -> "ClipLibrary":
-        """The model's library, built on first use and kept on the model."""
-        if model.library is None:
-            model.library = cls(model)
-        return model.library
+        """The model's library: the one attached to it (by the import worker
+        or the model cache), else built on first use and kept for it."""
+        library = _LIBRARIES.get(model)
+        if library is None:
+            library = _LIBRARIES[model] = cls(model)
+        return library
 
     def __init__(self, model: Model):
         skeleton = model.skeleton

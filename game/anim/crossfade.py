@@ -11,7 +11,7 @@ sampled further: it is held, the new one plays.  Time in a fade follows the
 simulation steps (a paused character still fades in).  ``duration`` 0 cuts.
 While a character fades, joints whose rest matrix is not a VQS (non-uniform
 scale) are shown by their VQS, not the exact matrix (see
-``systems.animation.hierarchy.exact_rows``); the exact matrix returns when the fade
+``game.anim.propagation.exact_rows``); the exact matrix returns when the fade
 ends.
 """
 from __future__ import annotations
@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from game.anim.pose_store import CharacterGroup
+
+DEFAULT_SECONDS = 0.25     # the viewer's crossfade length unless told (--crossfade, O)
 
 
 def begin(group: CharacterGroup, duration: float) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Compiled per-frame kernels (numba, cached on disk): sampling and propagation.
 
 These do the same arithmetic as the numpy reference code
-(``ClipLibrary.sample_into`` and ``systems.animation.hierarchy.propagate_numpy``) in
+(``ClipLibrary.sample_into`` and ``game.anim.propagation.propagate_numpy``) in
 one pass over the packed arrays, with no Python per joint or per character.
 Quaternions are w, x, y, z; matrices 4x4 for column vectors.  Clip data is
 read from the float32 records of :class:`AnimatedTracks` (``packed``); the
@@ -334,7 +334,7 @@ def _affine_mul(a, b, out):
 @njit(cache=True)
 def advance(durations, dt, rebase_all, clip, seconds, speed, playing, loop, origin, ticks,
             written, anchor_speed, anchor_clip, anchor_loop):
-    """Compiled twin of ``systems.animation.animation.advance`` 's numpy path (same contract,
+    """Compiled twin of ``game.anim.clock.advance`` 's numpy path (same contract,
     row by row): re-anchor changed or paused rows, count one step for
     playing ones, wrap (loop) or clamp into the clip."""
     for c in range(seconds.shape[0]):

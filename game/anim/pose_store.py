@@ -46,13 +46,13 @@ class CharacterGroup:
 
     _FIELDS = {"clip": ((), np.int64), "seconds": ((), np.float64), "speed": ((), np.float64),
                "playing": ((), bool), "loop": ((), bool), "placement": ((4, 4), np.float64),
-               # the animation system's clock (see systems.animation.animation.advance)
+               # the playback clock (see game.anim.clock.advance)
                "origin": ((), np.float64), "ticks": ((), np.int64), "written": ((), np.float64),
                "anchor_speed": ((), np.float64), "anchor_clip": ((), np.int64),
                "anchor_loop": ((), bool),
                # crossfade (game.anim.crossfade): seconds since the switch and its length
                "fade_elapsed": ((), np.float64), "fade_duration": ((), np.float64),
-               # root motion in place (systems.animation.root_motion): where the motion root is held
+               # root motion in place (game.anim.root_motion): where the motion root is held
                "hold": ((3,), np.float64)}
 
     def __init__(self, model: Model, library: ClipLibrary, dtype=np.float64):
@@ -69,6 +69,10 @@ class CharacterGroup:
                              "fade_t": ((j, 3), dtype), "fade_q": ((j, 4), dtype),
                              "fade_s": ((j,), dtype)})
         self._buffers = {name: np.zeros((0,) + shape, dtype) for name, (shape, dtype) in self._shapes.items()}
+        # per-group state of the steps, declared here (nothing else is hung on a group)
+        self.clock_dt: float | None = None    # game.anim.clock.advance: the dt of the last step
+        self.levels = None                    # game.anim.propagation: depth levels (numpy reference)
+        self.motion_roots = None              # game.anim.root_motion: the motion root per clip
 
     def __getattr__(self, name):
         buffers = self.__dict__.get("_buffers")

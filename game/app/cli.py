@@ -11,6 +11,9 @@ import math
 import os
 import sys
 
+from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
+from game.core.errors import DisplayError, ViewerError
+
 HERE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DEFAULT_MODEL = os.path.join(HERE, "assets", "models", "Boxing_Toes.bvh")
 
@@ -42,8 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="N characters of the model on a grid, each at its own phase and speed")
     parser.add_argument("--size", default="1280x720", metavar="WxH",
                         help="image size for --screenshot (default 1280x720)")
-    parser.add_argument("--crossfade", type=float, default=0.25, metavar="SECONDS",
-                        help="blend time when switching clips (default 0.25; 0 cuts; O cycles it)")
+    parser.add_argument("--crossfade", type=float, default=CROSSFADE_SECONDS, metavar="SECONDS",
+                        help=f"blend time when switching clips (default {CROSSFADE_SECONDS:g}; "
+                             "0 cuts; O cycles it)")
     parser.add_argument("--select", metavar="JOINT",
                         help="select this joint (by name) and show its inspector and motion trail")
     return parser
@@ -109,28 +113,27 @@ def run(argv: list[str]) -> int:
     return 0
 
 
-def _run_window(model: str, clip, crowd: int = 1, crossfade: float = 0.25, select=None) -> int:
-    from game.core.errors import ModelError
+def _run_window(model: str, clip, crowd: int = 1, crossfade: float = CROSSFADE_SECONDS,
+                select=None) -> int:
     hint = ("run it in a desktop session (or under Xvfb), or render offscreen with "
             "--screenshot OUT.png")
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise ModelError("window", f"cannot open a window: no display (DISPLAY is not set); {hint}")
+        raise DisplayError("window", f"cannot open a window: no display (DISPLAY is not set); {hint}")
     try:
         from game.app import window as app  # importing pyglet.window needs the display
     except Exception as exc:
-        raise ModelError("window", f"cannot open a window ({exc}); {hint}") from exc
+        raise DisplayError("window", f"cannot open a window ({exc}); {hint}") from exc
     return app.run(model, clip, crowd, crossfade, select)
 
 
 def main(argv: list[str] | None = None) -> int:
-    from game.core.errors import ModelError
     argv = sys.argv[1:] if argv is None else argv
     try:
         return run(argv)
     except UsageError as exc:
         print(f"main.py: error: {exc}", file=sys.stderr)
         return 2
-    except ModelError as exc:
+    except ViewerError as exc:
         print(f"main.py: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -2,7 +2,7 @@
 EGL, no display needed) and write it as PNG."""
 from __future__ import annotations
 
-from game.core.errors import ModelError
+from game.core.errors import DisplayError, OutputError
 
 
 def _headless_pyglet():
@@ -14,14 +14,14 @@ def _headless_pyglet():
 
 
 def offscreen_window(width: int, height: int):
-    """A hidden headless window with a depth buffer, or ModelError with the reason."""
+    """A hidden headless window with a depth buffer, or DisplayError with the reason."""
     pyglet = _headless_pyglet()
     try:
         config = pyglet.gl.Config(double_buffer=True, depth_size=24, red_size=8, green_size=8,
                                   blue_size=8, alpha_size=8)
         return pyglet.window.Window(width, height, visible=False, config=config)
     except Exception as exc:
-        raise ModelError("OpenGL", f"cannot create an offscreen OpenGL context through EGL ({exc}); "
+        raise DisplayError("OpenGL", f"cannot create an offscreen OpenGL context through EGL ({exc}); "
                          "install Mesa's EGL and software driver: apt-get install libegl1 "
                          "libegl-mesa0 libgl1-mesa-dri") from exc
 
@@ -31,7 +31,7 @@ def save_color_buffer(out: str) -> None:
     try:
         pyglet.image.get_buffer_manager().get_color_buffer().get_image_data().save(out)
     except OSError as exc:
-        raise ModelError(out, f"cannot write the screenshot ({exc.strerror})") from exc
+        raise OutputError(out, f"cannot write the screenshot ({exc.strerror})") from exc
 
 
 def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_key=None,
@@ -45,7 +45,7 @@ def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_
     viewer = Viewer(path, clip_key, synchronous=True, crowd=crowd, select=select)
     try:
         if viewer.error:
-            raise ModelError(path, viewer.error.split(": ", 1)[-1])
+            raise viewer.error
         renderer = RenderSystem(viewer.world.store, window)
         playback = viewer.playback()
         playback.playing = False

@@ -3,36 +3,37 @@ loading, fixed steps and the HUD text.  The window (game/app/window.py) and the
 offscreen screenshot (game/app/screenshot.py) both drive one of these.
 
 Per frame: ``tick(elapsed)`` runs 0..max_steps fixed steps of
-``STEP`` seconds (camera control -> overlay and playback control ->
-animation -> hierarchy, as esper processors in that priority order); then
-the window's RenderSystem draws.  Input is recorded by event handlers into
+``STEP`` seconds (the systems stage by stage: control (camera, overlays,
+playback) -> animate -> propagate -> after propagation (root motion), each
+timed for the HUD); then the window's RenderSystem draws.  Input is recorded by event handlers into
 ``self.input`` only.
 """
 from __future__ import annotations
 
 import concurrent.futures
 import os
-import time
 from dataclasses import dataclass
 
 import esper
 import numpy as np
 
+from components.character.playback import Playback
 from components.view.camera import Camera
 from components.view.input_state import InputState
 from components.view.overlays import Overlays
-from components.character.playback import Playback
-from game.ui import camera_math
+from game.anim import clock
+from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
 from game.anim.clip_library import ClipLibrary
-from game.ui.viewer_ui import ModelUi, ViewerUi
-from game.core.errors import ModelError
 from game.app.frame_clock import FixedStepper
-from game.core.model import Model
 from game.app.world import World
-from systems.control import camera_control, overlay_control, playback_control
+from game.core.errors import ModelError
+from game.core.model import Model
+from game.ui import camera_math
+from game.ui.viewer_ui import ModelUi, ViewerUi
 from systems.animation import root_motion
+from systems.control import camera_control, overlay_control, playback_control
+
 STEP = 1.0 / 120.0
-CROSSFADE = 0.25        # seconds a clip switch blends over, by default
 ERROR_SECONDS = 8.0     # how long a failed load's message stays over a playing model
 
 
@@ -58,22 +59,9 @@ def prepare(path: str, clip_key=None) -> Prepared:
     return Prepared(model, library, clip, skeleton_bounds(model, library, clip), ModelUi(model, library))
 
 
-def _timed(processor, timings: dict):
-    """Record the wall time of each run of an esper processor (for the HUD)."""
-    run = processor.process
-    name = type(processor).__name__.replace("System", "")
-
-    def process(*args, **kwargs):
-        start = time.perf_counter()
-        run(*args, **kwargs)
-        timings[name] = timings.get(name, 0.0) + time.perf_counter() - start
-    processor.process = process
-    return processor
-
-
 class Viewer:
     def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1,
-                 crossfade: float = CROSSFADE, select: str | None = None):
+                 crossfade: float = CROSSFADE_SECONDS, select: str | None = None):
         """``select``: a joint name to select (with inspector and trail) once loaded."""
         self.path = path
         self._select = select
@@ -122,13 +110,10 @@ class Viewer:
 
     def _add_systems(self) -> None:
         self.camera_system = camera_control.CameraControlSystem()
-        self.world.add_system(self.camera_system, camera_control.PRIORITY)
-        self.world.add_system(overlay_control.OverlayControlSystem(), overlay_control.PRIORITY)
-        self.world.add_system(playback_control.PlaybackControlSystem(self.input), playback_control.PRIORITY)
-        self.world.add_system(root_motion.RootMotionSystem(self.world.store, self.input),
-                              root_motion.PRIORITY)
-        for _, processor in self.world.systems:
-            _timed(processor, self.timings)
+        self.world.add_system(self.camera_system)
+        self.world.add_system(overlay_control.OverlayControlSystem())
+        self.world.add_system(playback_control.PlaybackControlSystem(self.input))
+        self.world.add_system(root_motion.RootMotionSystem(self.world.store, self.input))
 
     def _install(self, prepared: Prepared) -> None:
         self.world.activate()
@@ -182,7 +167,7 @@ class Viewer:
         skeleton = self.model.skeleton
         visible = [skeleton.names[j] for j in skeleton.visible_indices()]
         if name not in visible:
-            self.error = f"{self.path}: no joint named {name!r} to select"
+            self.error = ModelError(self.path, f"no joint named {name!r} to select")
             self.status, self._status_age = f"error: {self.error}", 0.0
             return
         self.overlays.selected = visible.index(name)
@@ -228,9 +213,9 @@ class Viewer:
             self._install(prepared)
             self.path = path
         except ModelError as exc:
-            self._failed(str(exc))
+            self._failed(exc)
         except Exception as exc:          # never let a bad file take the window down
-            self._failed(f"{path}: {type(exc).__name__}: {exc}")
+            self._failed(ModelError(path, f"{type(exc).__name__}: {exc}"))
 
     def _open_requested(self) -> None:
         """Files dropped on the window, and F5, recorded by the event handlers."""
@@ -252,11 +237,11 @@ class Viewer:
             if self._status_age > ERROR_SECONDS:
                 self.status = ""
 
-    def _failed(self, message: str) -> None:
+    def _failed(self, error: ModelError) -> None:
         """Show a failed load; the model already shown (if any) keeps playing."""
-        self.error = message
+        self.error = error
         keep = " (still showing the previous model)" if self.character is not None else ""
-        self.status = f"error: {message}{keep}"
+        self.status = f"error: {error}{keep}"
         self._status_age = 0.0
 
     def tick(self, elapsed: float) -> int:
@@ -272,7 +257,7 @@ class Viewer:
             self._ui_input()
         for k in range(steps):
             self._camera_points()
-            self.world.step(STEP)
+            self.world.step(STEP, self.timings)
             if k == 0:
                 self.input.end_step()
         if steps:
@@ -314,7 +299,7 @@ class Viewer:
     def _playback_line(self, playback: Playback) -> str:
         library = self.library
         frame_seconds = library.frame_seconds[playback.clip]
-        frame = playback_control.frame_number(playback.seconds, frame_seconds)
+        frame = clock.frame_number(playback.seconds, frame_seconds)
         if playback.rest:
             clip = "bind (rest) pose"
         else:

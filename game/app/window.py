@@ -15,7 +15,8 @@ import time
 import pyglet
 
 from components.view.input_state import key_with_modifiers
-from game.core.errors import ModelError
+from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
+from game.core.errors import DisplayError
 from game.app.keymap import key_name
 
 WINDOW_SIZE = (1280, 720)
@@ -50,7 +51,7 @@ def open_window(caption: str, size=WINDOW_SIZE, visible: bool = True) -> pyglet.
                                         visible=visible, config=config, file_drops=True)
         except pyglet.window.NoSuchConfigException as exc:
             last = exc
-    raise ModelError("window", f"no usable OpenGL configuration ({last})")
+    raise DisplayError("window", f"no usable OpenGL configuration ({last})")
 
 
 class ViewerWindow:
@@ -162,16 +163,17 @@ class ViewerWindow:
         return pyglet.event.EVENT_HANDLED
 
 
-def run(path: str, clip_key=None, crowd: int = 1, crossfade: float = 0.25, select=None) -> int:
+def run(path: str, clip_key=None, crowd: int = 1, crossfade: float = CROSSFADE_SECONDS,
+        select=None) -> int:
     """Open the window on ``path``; return the exit status when it closes."""
     from game.app.viewer import Viewer
     from systems.render.render import RenderSystem
     try:
         window = open_window(f"Skeletal animation viewer - {path}")
-    except ModelError:
+    except DisplayError:
         raise
     except Exception as exc:       # NoSuchDisplayException and friends, raised on import
-        raise ModelError("window", f"cannot open a window ({exc}); run it in a desktop "
+        raise DisplayError("window", f"cannot open a window ({exc}); run it in a desktop "
                          "session (or under Xvfb), or render offscreen with --screenshot") from exc
     viewer = Viewer(path, clip_key, crowd=crowd, crossfade=crossfade, select=select)
     renderer = RenderSystem(viewer.world.store, window)

@@ -7,6 +7,7 @@ per joint, then poses it once so the first frame is already correct.
 from __future__ import annotations
 
 import itertools
+import time
 
 import esper
 import numpy as np
@@ -16,13 +17,17 @@ from components.character.keyframes import Keyframes
 from components.character.playback import Character, Playback
 from components.character.transform import Transform, WorldTransform
 from game.core.model import Model
+from game.anim import posing
 from game.anim.pose_store import PoseStore
+from systems import stages
 from systems.animation import animation, hierarchy
 _names = itertools.count()
 
 
 class World:
-    """An esper world with the animation and hierarchy systems."""
+    """An esper world with the animation and hierarchy systems, and the
+    scheduler of a step: systems run stage by stage (``systems.stages``),
+    in the order they were added within a stage."""
 
     def __init__(self, name: str | None = None, reference: bool = False, dtype=np.float64,
                  crossfade: float = 0.0):
@@ -32,35 +37,48 @@ class World:
         self.name = name or f"world-{next(_names)}"
         self.store = PoseStore(dtype, crossfade)
         self.reference = reference
-        self.systems: list[tuple[int, object]] = []
+        self.systems: list = []
         self.activate()
-        self.add_system(animation.AnimationSystem(self.store, reference), animation.PRIORITY)
-        self.add_system(hierarchy.HierarchySystem(self.store, reference), hierarchy.PRIORITY)
+        self.add_system(animation.AnimationSystem(self.store, reference))
+        self.add_system(hierarchy.HierarchySystem(self.store, reference))
 
-    def add_system(self, processor, priority: int) -> None:
-        """Add an esper processor; higher priorities run first in a step."""
-        self.activate()
-        esper.add_processor(processor, priority=priority)
-        self.systems.append((priority, processor))
-        self.systems.sort(key=lambda item: -item[0])
+    def add_system(self, processor) -> None:
+        """Schedule a system in its declared ``STAGE`` (after those already there)."""
+        if processor.STAGE not in stages.STEP_ORDER:
+            raise ValueError(f"{type(processor).__name__}: unknown stage {processor.STAGE!r}")
+        self.systems.append(processor)
+        self.systems.sort(key=lambda system: stages.STEP_ORDER.index(system.STAGE))   # stable
 
     def system_order(self) -> list[str]:
         """Class names of the systems in the order one step runs them."""
-        return [type(processor).__name__ for _, processor in self.systems]
+        return [type(processor).__name__ for processor in self.systems]
 
     def activate(self) -> None:
         """Make this the current esper world."""
         esper.switch_world(self.name)
 
-    def step(self, dt: float) -> None:
-        """Run every system once with ``dt`` seconds."""
+    def step(self, dt: float, timings: dict[str, float] | None = None) -> None:
+        """Run every system once with ``dt`` seconds, in stage order.
+
+        With ``timings``, each system's wall time (seconds) is added to
+        ``timings[name]`` (the name without "System"), for the HUD.
+        """
         self.activate()
-        esper.process(dt)
+        esper.clear_dead_entities()
+        for processor in self.systems:
+            if timings is None:
+                processor.process(dt)
+                continue
+            start = time.perf_counter()
+            processor.process(dt)
+            name = type(processor).__name__.replace("System", "")
+            timings[name] = timings.get(name, 0.0) + time.perf_counter() - start
 
     def spawn(self, model: Model, clip: int | None = None, seconds: float = 0.0,
               speed: float = 1.0, loop: bool = True, placement=None) -> int:
         """Add a character of ``model`` playing ``clip`` (default: first clip,
-        or the rest pose when the model has none); return its entity."""
+        or the rest pose when the model has none); return its entity.  It is
+        posed at once, so the first frame is already right."""
         self.activate()
         group = self.store.group_for(model)
         if clip is None:
@@ -76,13 +94,8 @@ class World:
                 Transform(slot, j), WorldTransform(slot, j), Keyframes(model, j),
                 Parent(joints[parent] if parent >= 0 else None)))
         esper.add_component(character, Character(slot, joints))
-        self._pose_now(group, slice(slot.row, slot.row + 1))
+        posing.pose(group, slice(slot.row, slot.row + 1), self.reference)
         return character
-
-    def _pose_now(self, group, rows: slice) -> None:
-        """Pose the new character at once, so the first frame is already right."""
-        animation.sample(group, self.reference, rows)
-        (hierarchy.propagate_numpy if self.reference else hierarchy.propagate)(group, rows)
 
     def despawn(self, character: int) -> None:
         """Remove a character and its joint entities."""

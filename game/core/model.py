@@ -8,7 +8,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from game.core.errors import ModelError
+
 FBX_HELPER_MARK = "_$AssimpFbx$_"
+DEFAULT_TICKS_PER_SECOND = 25.0   # a clip's rate when its file says 0 (or nothing usable)
 
 
 @dataclass
@@ -109,7 +112,7 @@ class Clip:
     name: str
     duration: float                  # seconds
     ticks_per_second: float
-    ticks_per_second_defaulted: bool  # the file said 0; 25 was used
+    ticks_per_second_defaulted: bool  # the file said 0; DEFAULT_TICKS_PER_SECOND was used
     translation: TrackSet
     rotation: TrackSet
     scale: TrackSet
@@ -163,7 +166,7 @@ class Material:
     texture: str | None = None
 
 
-@dataclass
+@dataclass(eq=False)        # compared and hashed by identity (derived data is keyed on it)
 class Model:
     source: str                      # file name as given
     skeleton: Skeleton
@@ -171,9 +174,6 @@ class Model:
     meshes: list[Mesh]
     warnings: list[str] = field(default_factory=list)
     materials: list[Material] = field(default_factory=list)
-    # Derived, not file data: the clips packed for sampling (a ClipLibrary),
-    # built once by the import worker or ClipLibrary.for_model.
-    library: object = None
 
     def find_clip(self, key: str | int | None, source: str | None = None) -> int:
         """Index of a clip by name or index (``None``: the first); -1 if none exist.
@@ -189,6 +189,5 @@ class Model:
                     return i
         elif 0 <= int(key) < len(self.clips):
             return int(key)
-        from game.core.errors import ModelError
         names = ", ".join(f"[{i}] {c.name}" for i, c in enumerate(self.clips)) or "none"
         raise ModelError(source or self.source, f"has no clip '{key}' (clips: {names})")

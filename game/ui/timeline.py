@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from game.anim.clock import frame_number
 from game.core.model import KINDS, Clip, Model, Skeleton
-from systems.control.playback_control import frame_number
 
 MARGIN = 10          # pixels around the bar (left, right, below)
 BAR_HEIGHT = 40      # pixels
@@ -116,7 +116,7 @@ class TimelineLayout:
 
 def frame_label(seconds: float, duration: float, frame_seconds: float) -> str:
     """``"frame 123 / 2751   1.025 / 22.925 s"``: the frame shown at
-    ``seconds`` (:func:`systems.control.playback_control.frame_number`, the library's
+    ``seconds`` (:func:`game.anim.clock.frame_number`, the library's
     ``frame_seconds[clip]``) and the last frame, then the times in seconds."""
     frame, last = frame_number(seconds, frame_seconds), frame_number(duration, frame_seconds)
     return f"frame {frame} / {last}   {seconds:.3f} / {duration:.3f} s"

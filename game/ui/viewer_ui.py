@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from game.analysis import diagnostics, trail
+from game.anim import root_motion
 from game.ui import camera_math, inspector, picking, timeline
 
-from game.analysis import diagnostics, trail
 CROSSFADES = (0.0, 0.1, 0.25, 0.5, 1.0)      # seconds, cycled by O
 NAVIGATION = {"CTRL+UP": "parent", "CTRL+DOWN": "child", "CTRL+LEFT": "previous",
               "CTRL+RIGHT": "next"}
@@ -226,7 +227,6 @@ class ViewerUi:
         selected = self.selected_world()
         if self.user_selected and selected is not None:
             return selected, selected
-        from systems.animation import root_motion
         root = int(root_motion.motion_roots(group)[group.clip[0]])
         follow = np.asarray(group.world[0, root, :3, 3], np.float64) if group.joint_count else None
         return centre, follow
@@ -289,7 +289,6 @@ class ViewerUi:
     def _in_place(self, points: np.ndarray, playback) -> np.ndarray:
         """The trail as the character is shown in place: at every sample the
         motion root's horizontal travel from where it is held is removed."""
-        from systems.animation import root_motion
         group = playback.slot.group
         row = playback.slot.row
         root = int(root_motion.motion_roots(group)[playback.clip])

@@ -62,7 +62,7 @@ import numpy as np
 from components.view.camera import Camera
 from components.view.input_state import InputState
 from game.ui import camera_math
-PRIORITY = 30   # esper runs higher priorities first: camera, then animation (20), hierarchy (10)
+from systems import stages
 
 MODE_KEY = "C"
 ORBIT_KEYS = {         # key -> (yaw, pitch) weights: the eye moves left / right / up / down
@@ -211,6 +211,8 @@ class CameraControlSystem(esper.Processor):
     ``viewport_height`` (pixels, the unit of the drag deltas) scales the
     middle-drag pan.  :meth:`set_viewport` sets both.
     """
+
+    STAGE = stages.CONTROL      # added first: the view moves before playback
 
     def __init__(self, aspect: float = camera_math.DEFAULT_ASPECT,
                  viewport_height: float = DEFAULT_VIEWPORT_HEIGHT):

@@ -5,12 +5,13 @@ import esper
 
 from components.view.input_state import InputState
 from components.view.overlays import Overlays, toggle
-
-PRIORITY = 28   # with the other input-driven systems, before animation
+from systems import stages
 
 
 class OverlayControlSystem(esper.Processor):
     """Applies ``input.pressed`` to every Overlays component (in key order)."""
+
+    STAGE = stages.CONTROL
 
     def process(self, dt: float) -> None:
         for _, (overlays, state) in esper.get_components(Overlays, InputState):

@@ -40,9 +40,9 @@ Reads the key presses of an :class:`~components.view.input_state.InputState`
     restores them.  A character already on the rest pose without a memory
     (spawned so) goes to clip 0; a model without clips stays at rest.
 
-Other keys are ignored.  Runs at :data:`PRIORITY` 25: after camera control
-(30) and before animation (20), so the changes are seen by this step's
-advance and sampling.
+Other keys are ignored.  Runs in the control stage (after camera control),
+before the animate stage, so the changes are seen by this step's advance
+and sampling.
 """
 from __future__ import annotations
 
@@ -52,55 +52,11 @@ import esper
 
 from components.view.input_state import InputState
 from components.character.playback import Playback
-
-PRIORITY = 25
+from game.anim.clock import frame_number, step_frame
+from systems import stages
 
 SPEED_STEP = 0.25
 SPEED_LIMIT = 8.0
-
-# Fraction of a frame within which a time counts as being on a frame.
-_GRID_TOLERANCE = 1e-6
-
-
-def frame_number(seconds: float, frame_seconds: float) -> int:
-    """The frame shown at ``seconds``: ``seconds / frame_seconds`` rounded
-    to the nearest integer (halves round up), robust to float error such as
-    ``0.30000000000000004 / 0.1``.  0 for a non-positive frame interval."""
-    if not frame_seconds > 0:
-        return 0
-    return math.floor(seconds / frame_seconds + 0.5 + _GRID_TOLERANCE)
-
-
-def step_frame(seconds: float, frame_seconds: float, duration: float, loop: bool,
-               direction: int) -> float:
-    """The time one frame forward (``direction`` +1) or back (-1) from ``seconds``.
-
-    Lands on ``k * frame_seconds``; loop mode wraps over the frames
-    ``0 .. last`` (the last grid frame ``<= duration``), clamp mode clamps
-    to [0, duration].  A zero-length clip (the rest pose) stays at 0.
-    """
-    if not duration > 0:
-        return 0.0
-    if not frame_seconds > 0:
-        return min(max(seconds, 0.0), duration)
-    q = seconds / frame_seconds
-    nearest = round(q)
-    if abs(q - nearest) <= _GRID_TOLERANCE:
-        target = nearest + direction
-    else:
-        target = math.floor(q) + (1 if direction > 0 else 0)
-    last = math.floor(duration / frame_seconds + _GRID_TOLERANCE)
-    if loop:
-        if target > last:
-            target = 0
-        elif target < 0:
-            target = last
-    elif target > last:
-        return duration
-    elif target < 0:
-        return 0.0
-    return min(target * frame_seconds, duration)
-
 
 def step_speed(speed: float, delta: float) -> float:
     """``speed + delta`` kept a multiple of 0.25 and within [-8, 8]."""
@@ -120,6 +76,8 @@ class RestMemory:
 
 class PlaybackControlSystem(esper.Processor):
     """Applies the step's key presses to every character's playback."""
+
+    STAGE = stages.CONTROL
 
     def __init__(self, input_state: InputState):
         self.input = input_state

@@ -4,17 +4,30 @@ the window and the offscreen renderer import this module).
 * :class:`LineBuffer`: coloured segments (one dynamic buffer, one draw call).
 * :class:`CubeInstances`: a unit cube drawn once per instance with
   ``glDrawArraysInstanced`` (per-instance centre, size and colour).
+* :class:`MeshBuffer`: a static triangle mesh drawn instanced;
+  :class:`PaletteTexture`: the joint matrices of every instance.
+* :func:`load_program`, :func:`using`: the shader programs of
+  ``assets/shaders`` and one pass's use of one (``view_proj``, light).
+* :func:`load_texture`, :func:`bind_texture`: diffuse images.
+* :func:`begin_frame`, :func:`depth_tested`, :func:`clear_depth`,
+  :func:`blended`, :func:`wireframe`: the GL state the passes switch.
+
+Positions are world space; ``view_proj`` maps them to clip space.
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 
 import numpy as np
+import pyglet
 from pyglet import gl
 from pyglet.graphics.shader import Shader, ShaderProgram
 
 SHADERS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "assets", "shaders")
+# world space, unit length: towards the light of the shaded programs (cubes, skinned)
+LIGHT = np.array([0.4, 0.8, 0.45]) / np.linalg.norm([0.4, 0.8, 0.45])
 
 
 def load_program(name: str) -> ShaderProgram:
@@ -29,6 +42,84 @@ def load_program(name: str) -> ShaderProgram:
 def set_matrix(program: ShaderProgram, name: str, matrix: np.ndarray) -> None:
     """Upload a numpy 4x4 (column vectors) as a GLSL mat4 (column-major)."""
     program[name] = tuple(float(x) for x in np.asarray(matrix).flatten(order="F"))
+
+
+@contextlib.contextmanager
+def using(program: ShaderProgram, view_proj: np.ndarray, lit: bool = False):
+    """``program`` in use for one pass: ``view_proj`` (world -> clip) set,
+    and ``light_dir`` (:data:`LIGHT`) when ``lit``; stopped afterwards."""
+    program.use()
+    set_matrix(program, "view_proj", view_proj)
+    if lit:
+        program["light_dir"] = tuple(LIGHT)
+    try:
+        yield program
+    finally:
+        program.stop()
+
+
+def load_texture(path: str | None):
+    """A pyglet texture of ``path``, or None if there is none or it cannot be decoded."""
+    if not path:
+        return None
+    try:
+        return pyglet.image.load(path).get_texture()
+    except Exception:            # an unsupported or broken image: draw the colour only
+        return None
+
+
+def bind_texture(texture, unit: int) -> None:
+    """Bind a pyglet ``texture`` to texture unit ``unit``."""
+    gl.glActiveTexture(gl.GL_TEXTURE0 + unit)
+    gl.glBindTexture(texture.target, texture.id)
+
+
+# --- GL state of the passes
+
+def begin_frame(width: int, height: int, background) -> None:
+    """Viewport over ``width`` x ``height`` framebuffer pixels, cleared to
+    ``background`` (RGBA 0..1) and depth 1."""
+    gl.glViewport(0, 0, width, height)
+    gl.glClearColor(*background)
+    gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+
+
+@contextlib.contextmanager
+def depth_tested():
+    """Depth testing on (``LEQUAL``: lines drawn twice at one depth still show)."""
+    gl.glEnable(gl.GL_DEPTH_TEST)
+    gl.glDepthFunc(gl.GL_LEQUAL)
+    try:
+        yield
+    finally:
+        gl.glDisable(gl.GL_DEPTH_TEST)
+
+
+def clear_depth() -> None:
+    """Forget the depths drawn so far (what follows shows through them)."""
+    gl.glClear(gl.GL_DEPTH_BUFFER_BIT)
+
+
+@contextlib.contextmanager
+def blended():
+    """Alpha blending (source alpha over what is drawn)."""
+    gl.glEnable(gl.GL_BLEND)
+    gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+    try:
+        yield
+    finally:
+        gl.glDisable(gl.GL_BLEND)
+
+
+@contextlib.contextmanager
+def wireframe(on: bool):
+    """Triangles drawn as their edges when ``on``; filled again afterwards."""
+    if on:
+        gl.glPolygonMode(gl.GL_FRONT_AND_BACK, gl.GL_LINE)
+    try:
+        yield
+    finally:
+        gl.glPolygonMode(gl.GL_FRONT_AND_BACK, gl.GL_FILL)
 
 
 class _Buffer:

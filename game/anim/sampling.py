@@ -1,0 +1,36 @@
+"""Sampling: every character's clip at its time into its local transforms
+(translations, rotations w, x, y, z, uniform scales), whole arrays at once.
+
+The compiled kernels do the work; ``reference=True`` runs the plain numpy
+sampler of :class:`~game.anim.clip_library.ClipLibrary` (same results;
+tests and the benchmark's baseline).
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from game.anim import kernels
+from game.anim.pose_store import CharacterGroup
+
+
+def sample(group: CharacterGroup, reference: bool = False, rows: slice = slice(None)) -> None:
+    """Write ``local_t/q/s`` of the characters in ``rows`` from their clip at their time.
+
+    The compiled kernels do the work; ``reference=True`` uses the plain
+    numpy sampler instead (same results; tests and benchmark baseline).
+    """
+    library = group.library
+    sample_into = library.sample_into if reference else functools.partial(kernels.sample_into, library)
+    clip, seconds = group.clip[rows], group.seconds[rows]
+    local_t, local_q, local_s = group.local_t[rows], group.local_q[rows], group.local_s[rows]
+    first = clip[0] if len(clip) else 0
+    if np.all(clip == first):
+        sample_into(int(first), seconds, local_t, local_q, local_s)
+        return
+    for c in np.flatnonzero(np.bincount(clip)):     # one pass per clip in use, not per joint
+        picked = np.flatnonzero(clip == c)
+        t, q, s = (np.empty((len(picked),) + a.shape[1:], a.dtype) for a in (local_t, local_q, local_s))
+        sample_into(int(c), seconds[picked], t, q, s)
+        local_t[picked], local_q[picked], local_s[picked] = t, q, s
