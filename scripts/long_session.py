@@ -106,8 +106,8 @@ def import_mappings() -> int:
 
 def shm_import_files() -> list[str]:
     """Every viewer-import-* file in the import worker's shared directory (any process's)."""
-    from game.io import import_worker
-    folder = import_worker._shared_dir()
+    from game.io.worker import transport
+    folder = transport.shared_dir()
     return sorted(os.path.join(folder, n) for n in os.listdir(folder) if n.startswith("viewer-import-"))
 
 
@@ -124,9 +124,9 @@ class ImportFiles:
 def recording_import_files():
     """Watch the files the import worker hands to this process (so leftovers
     can be told apart from other processes' imports in /dev/shm)."""
-    from game.io import import_worker
+    from game.io.worker import transport
     files = ImportFiles()
-    original = import_worker._import
+    original = transport.import_model
 
     def recording(data, layout, name):
         try:
@@ -136,11 +136,11 @@ def recording_import_files():
             if os.path.exists(name):
                 files.leftover.append(name)
 
-    import_worker._import = recording
+    transport.import_model = recording
     try:
         yield files
     finally:
-        import_worker._import = original
+        transport.import_model = original
 
 
 def gl_objects(limit: int = GL_NAME_LIMIT) -> dict[str, int]:
@@ -364,7 +364,7 @@ def measure(renderer_window=None) -> dict:
 
 def cycle_world(path: str) -> None:
     """Load through the worker, spawn in a new World, one step, despawn, close."""
-    from game.io.loader import load_model
+    from game.io.load import load_model
     from game.app.viewer import STEP
     from game.app.world import World
     model = load_model(path)

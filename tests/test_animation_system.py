@@ -179,7 +179,7 @@ def test_animation_runs_before_hierarchy(world):
 def test_numpy_and_kernel_agree_on_a_real_file_with_uneven_tracks(models):
     """BCN_Epileptic.X mixes uneven and single-key tracks of the same kind."""
     import os
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(os.path.join(models, "X/BCN_Epileptic.X"))
     library = ClipLibrary.for_model(model)
     assert any(t.uneven.any() for t in library.animated[0])
@@ -230,7 +230,7 @@ def test_aligned_and_per_track_kernels_agree_on_the_cmu_clip():
     """01_01.bvh's tracks share one uniform grid, so the frame-major kernels
     run; the per-track kernels and the numpy sampler give the same poses."""
     import os
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
     library = ClipLibrary(model)
     tracks_t, tracks_q, _ = library.animated[0]
@@ -255,7 +255,7 @@ def test_at_key_times_the_kernels_return_the_keys_as_stored():
     """On a key the aligned kernel gives that key itself, not the negated end
     of the pair before it (same rotation, but the inspector shows the sign)."""
     import os
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
     library = ClipLibrary(model)
     tracks = library.animated[0][1]

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from game.bench import naive as bench_naive
-from game.io.loader import load_model
+from game.io.load import load_model
 from game.app.world import World
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -144,7 +144,7 @@ def test_fades_move_with_their_rows_when_others_are_removed(fading_world):
 def test_in_place_holds_the_root_where_it_was_and_keeps_the_body_intact():
     """Turning in place on moves nothing; then the root stays there (also
     across the loop's wrap) at its own height, the body around it intact."""
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(os.path.join(ROOT, "assets", "models", "01_01.bvh"))
     duration = model.clips[0].duration
     world, free = World(), World()
@@ -222,7 +222,7 @@ def test_a_cut_during_a_fade_ends_it():
 def test_fading_to_the_rest_pose_of_a_non_uniform_rest_never_jumps(models):
     """MotionCaptureROM.ase has joints whose rest matrix is not a VQS: they
     fade like the others (by their VQS) instead of popping to the exact rest."""
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(os.path.join(models, "ASE", "MotionCaptureROM.ase"))
     world = World(crossfade=0.25)
     try:

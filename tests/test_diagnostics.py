@@ -158,7 +158,7 @@ def test_long_clip_matches_the_reference():
 
 @pytest.fixture(scope="module")
 def mocap():
-    from game.io.loader import load_model
+    from game.io.load import load_model
     return {name: load_model(path) for name, path in [
         ("01_01", os.path.join(ASSETS, "01_01.bvh")),
         ("Boxing_Toes", os.path.join(ASSETS, "Boxing_Toes.bvh")),

@@ -2,7 +2,7 @@
 
 A hand-written animated ASCII FBX (``tests/fbx_fixture.py``) with rotation
 and scaling pivots, offsets and pre/post rotations is imported with
-``game.io.loader.load_model``; the exported world poses of the real nodes are
+``game.io.load.load_model``; the exported world poses of the real nodes are
 compared with the FBX SDK transform formula evaluated in plain numpy.
 
 Tolerances.  assimp stores node matrices and keys as float32, so the
@@ -21,7 +21,7 @@ import pytest
 
 import fbx_fixture
 from game.core import vqs
-from game.io.loader import load_model
+from game.io.load import load_model
 from game.core.model import FBX_HELPER_MARK
 from game.analysis.pose_export import export_poses
 

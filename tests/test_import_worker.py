@@ -6,7 +6,9 @@ import signal
 import pytest
 
 from game.core.errors import ModelError
-from game.io.import_worker import ImportWorker
+from game.anim.clip_library import ClipLibrary, attached
+from game.io.worker import transport
+from game.io.worker.process import ImportWorker
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -37,7 +39,7 @@ def worker():
 
 def test_loads_through_the_worker(worker):
     model = worker.load(BVH)
-    assert model.skeleton.count == 38 and model.library is not None
+    assert model.skeleton.count == 38 and isinstance(attached(model), ClipLibrary)   # packed in the worker
     assert model.clips[0].rotation.values.shape == (85312, 4)
     again = worker.load(BVH)                      # the same warm worker
     assert (again.clips[0].rotation.values == model.clips[0].rotation.values).all()
@@ -89,9 +91,8 @@ def test_file_errors_pass_through(worker, tmp_path):
 def test_hand_over_files_of_dead_workers_are_removed(tmp_path):
     """A viewer killed between the worker's reply and reading it leaves a
     file in /dev/shm; the next worker removes those of dead writers."""
-    from game.io import import_worker
-    folder = import_worker._shared_dir()
-    stale = os.path.join(folder, f"{import_worker._PREFIX}999999999-test")
+    folder = transport.shared_dir()
+    stale = os.path.join(folder, f"{transport.PREFIX}999999999-test")
     with open(stale, "wb") as handle:
         handle.write(b"x" * 100)
     w = ImportWorker()
@@ -100,3 +101,11 @@ def test_hand_over_files_of_dead_workers_are_removed(tmp_path):
         assert not os.path.exists(stale)
     finally:
         w.stop()
+
+
+def test_the_worker_runs_from_the_project_root():
+    """The child is started as ``python -m <CHILD>`` in ROOT: ROOT is the
+    project root and CHILD a module there."""
+    from game.io.worker import process
+    assert os.path.samefile(process.ROOT, ROOT)
+    assert os.path.isfile(os.path.join(ROOT, *process.CHILD.split(".")) + ".py")

@@ -1,5 +1,6 @@
-"""Inspector panel data: Euler angles, visible-joint navigation, the joint's
-local and world VQS and keys, and the panel text."""
+"""Inspector panel data: visible-joint navigation, the joint's local and
+world VQS and keys, and the panel text.  (The Euler angles are tested in
+tests/test_euler.py, the visible tree in tests/test_topology.py.)"""
 import os
 
 import numpy as np
@@ -9,80 +10,14 @@ import builders
 from builders import axis_angle
 from game.ui import inspector
 from game.core import vqs
+from game.core.euler import quat_from_euler_xyz
 from game.anim.clip_library import ClipLibrary
-from game.ui.inspector import euler_xyz_from_quat, navigate, navigate_selected, quat_from_euler_xyz
+from game.ui.inspector import navigate, navigate_selected
 from game.anim import posing
 from game.anim.pose_store import CharacterGroup
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
-
-
-def rx(a):
-    c, s = np.cos(np.radians(a)), np.sin(np.radians(a))
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def ry(a):
-    c, s = np.cos(np.radians(a)), np.sin(np.radians(a))
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-
-
-def rz(a):
-    c, s = np.cos(np.radians(a)), np.sin(np.radians(a))
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-
-
-def blender_xyz(x, y, z):
-    """Blender 'XYZ': X applied first, then Y, then Z (parent axes)."""
-    return rz(z) @ ry(y) @ rx(x)
-
-
-# --- Euler angles
-
-def test_euler_order_is_x_first_then_y_then_z():
-    for angles in [(30, 0, 0), (0, 40, 0), (0, 0, 50), (30, 40, 50), (-120, 10, 170)]:
-        q = quat_from_euler_xyz(angles)
-        assert np.allclose(vqs.quat_to_matrix3(q), blender_xyz(*angles), atol=1e-12)
-    assert np.allclose(quat_from_euler_xyz((90, 0, 0)), axis_angle((1, 0, 0), 90), atol=1e-15)
-
-
-def test_euler_round_trip():
-    rng = np.random.default_rng(3)
-    angles = np.column_stack([rng.uniform(-179.9, 179.9, 500), rng.uniform(-89.9, 89.9, 500),
-                              rng.uniform(-179.9, 179.9, 500)])
-    back = euler_xyz_from_quat(quat_from_euler_xyz(angles))
-    assert np.allclose(back, angles, atol=1e-9)
-    assert np.allclose(euler_xyz_from_quat(-quat_from_euler_xyz(angles)), angles, atol=1e-9)   # q and -q
-
-
-def test_euler_of_a_matrix_built_rotation():
-    q = vqs.quat_from_matrix3(blender_xyz(12.5, -33.0, 140.0))
-    assert np.allclose(euler_xyz_from_quat(q), [12.5, -33.0, 140.0], atol=1e-9)
-
-
-@pytest.mark.parametrize("pitch", [90.0, -90.0])
-@pytest.mark.parametrize("x, z", [(0, 0), (30, 0), (0, 30), (25, -70), (170, 120)])
-def test_gimbal_lock_reports_z_zero_and_rebuilds_the_same_rotation(pitch, x, z):
-    original = blender_xyz(x, pitch, z)
-    angles = euler_xyz_from_quat(vqs.quat_from_matrix3(original))
-    assert angles[1] == pytest.approx(pitch, abs=1e-6) and angles[2] == 0.0
-    assert np.allclose(blender_xyz(*angles), original, atol=1e-9)
-    combined = x - z if pitch > 0 else x + z               # the only angle defined there
-    assert np.isclose(np.cos(np.radians(angles[0] - combined)), 1.0)
-
-
-def test_near_gimbal_lock_is_still_accurate():
-    for pitch in (89.999, -89.9999):
-        original = blender_xyz(40, pitch, -25)
-        angles = euler_xyz_from_quat(vqs.quat_from_matrix3(original))
-        assert np.allclose(blender_xyz(*angles), original, atol=1e-7)
-
-
-def test_euler_ranges_and_no_negative_zero():
-    assert list(euler_xyz_from_quat(quat_from_euler_xyz((180, 0, -180)))) == pytest.approx([180, 0, 180])
-    identity = euler_xyz_from_quat([1.0, 0, 0, 0])
-    assert [str(v) for v in identity] == ["0.0", "0.0", "0.0"]
 
 
 # --- navigation among visible joints
@@ -117,7 +52,7 @@ def test_navigate(tree_skeleton, joint, direction, expected):
 
 
 def test_navigate_selected_works_on_visible_indices(tree_skeleton):
-    tree = inspector.VisibleTree(tree_skeleton)
+    tree = inspector.visible_tree(tree_skeleton)
     assert list(tree.visible) == [0, 1, 3, 4, 5, 6, 7]
     assert navigate_selected(tree_skeleton, 1, "child", tree) == 2          # joint 1 -> joint 3
     assert navigate_selected(tree_skeleton, 2, "parent", tree) == 1
@@ -134,7 +69,7 @@ def test_navigate_edge_cases(tree_skeleton):
     # a hidden leaf helper with nothing below: its visible ancestor
     skel = builders.skeleton([-1, 0], np.zeros((2, 3)))
     skel.hidden[1] = True
-    assert inspector.VisibleTree(skel).visible_joint(1) == 0
+    assert inspector.visible_tree(skel).visible_joint(1) == 0
 
 
 # --- the inspection of a real joint
@@ -162,7 +97,7 @@ def chained_world(model, group, joint):
 
 @pytest.fixture(scope="module")
 def mocap():
-    from game.io.loader import load_model
+    from game.io.load import load_model
     return load_model(BVH)
 
 
@@ -251,7 +186,7 @@ def test_world_decomposition_with_scale_and_non_uniform_warning():
 @pytest.fixture(scope="module")
 def pivots(tmp_path_factory):
     import fbx_fixture
-    from game.io.loader import load_model
+    from game.io.load import load_model
     path = tmp_path_factory.mktemp("fbx") / "pivots.fbx"
     fbx_fixture.write_pivot_fbx(str(path))
     return load_model(str(path))

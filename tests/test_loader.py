@@ -8,7 +8,8 @@ from game.io import assimp_abi
 
 from game.core import vqs
 from game.core.errors import ModelError
-from game.io.loader import load_model
+from game.core.model import DEFAULT_TICKS_PER_SECOND
+from game.io.load import load_model
 from game.analysis.pose_export import export_poses
 
 PAPER_BVH = """HIERARCHY
@@ -206,7 +207,7 @@ def test_bad_files(tmp_path, content, problem):
 def test_zero_ticks_per_second_means_25(models):
     model = load_model(os.path.join(models, "3DS/RotatingCube.3DS"))
     clip = model.clips[0]
-    assert clip.ticks_per_second_defaulted and clip.ticks_per_second == 25.0
+    assert clip.ticks_per_second_defaulted and clip.ticks_per_second == DEFAULT_TICKS_PER_SECOND == 25.0
     assert clip.duration == pytest.approx(7.24)
     from game.analysis.info import describe
     assert "25 ticks/s (file said 0; default used)" in describe(model)
@@ -230,3 +231,18 @@ def test_null_child_pointers_are_skipped(models):
     """assimp's RAW importer leaves NULL entries in a node's children."""
     model = load_model(os.path.join(models, "RAW/WithColor.raw"))
     assert model.meshes and model.skeleton.count == 0
+
+
+def test_the_orchestrator_is_imported_by_nothing_inside_game_io():
+    """game/io/load.py puts cache, worker, scene reading and sanitising
+    together; no module of game/io imports it (the worker reads and
+    sanitises through those modules directly)."""
+    import ast
+    import pathlib
+    io = pathlib.Path(__file__).resolve().parent.parent / "game" / "io"
+    for path in io.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] + [f"{node.module}.{a.name}" for a in node.names] \
+                if isinstance(node, ast.ImportFrom) else []
+            assert "game.io.load" not in names, f"{path} imports game.io.load"

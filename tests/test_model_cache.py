@@ -1,4 +1,4 @@
-"""The model cache (game/io/model_cache.py) on real files, without a window.
+"""The model cache (game/io/cache/) on real files, without a window.
 
 Every load here is real: the first open of a file goes through the import
 worker (counted by wrapping ``ImportWorker.request``, which still runs), the
@@ -13,11 +13,14 @@ import struct
 import numpy as np
 import pytest
 
-from game.io import import_worker, model_cache
 from game.core import model as model_module
-from game.anim.clip_library import ClipLibrary
+from game.anim.clip_library import ClipLibrary, attached
 from game.core.errors import ModelError
-from game.io.loader import load_model
+from game.io.cache import codec, container, fingerprint
+from game.io.cache import entry as cache_entry
+from game.io.cache import store as model_cache
+from game.io.load import load_model
+from game.io.worker import process as import_worker
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -91,18 +94,25 @@ def assert_same(a, b, where="model"):
         assert a == b, f"{where}: {a!r} != {b!r}"
 
 
+def assert_same_load(a, b):
+    """Two loaded models are the same: the models (:func:`assert_same`) and
+    the ClipLibraries attached to them (what makes a load ready to play)."""
+    assert_same(a, b, "model")
+    assert_same(attached(a), attached(b), "model.library")
+
+
 def test_the_comparison_notices_a_changed_field(models):
     original = load_model(BVH)
     copy = load_model(BVH)
-    assert_same(original, copy)
+    assert_same_load(original, copy)
     copy.clips[0].rotation.values = copy.clips[0].rotation.values.copy()
     copy.clips[0].rotation.values[5, 2] = np.nextafter(copy.clips[0].rotation.values[5, 2], 2)
     with pytest.raises(AssertionError, match=r"clips\[0\]\.rotation\.values"):
-        assert_same(original, copy)
+        assert_same_load(original, copy)
     copy = load_model(BVH)
-    copy.library.durations = copy.library.durations.astype(np.float32)
+    attached(copy).durations = attached(copy).durations.astype(np.float32)
     with pytest.raises(AssertionError, match=r"library"):
-        assert_same(original, copy)
+        assert_same_load(original, copy)
 
 
 # ---------------------------------------------------------------- round trip
@@ -114,53 +124,53 @@ def test_second_open_is_the_same_model_without_an_import(models, cache_dir, impo
     assert len(imports) == 1 and len(entries(cache_dir)) == 1
     second = load_model(path)
     assert len(imports) == 1, "the second open went to the importer"
-    assert second is not first and second.library is not None
-    assert_same(first, second)
-    assert_same(ClipLibrary(first), second.library, "rebuilt library")
+    assert second is not first and attached(second) is not None
+    assert_same_load(first, second)
+    assert_same(ClipLibrary(first), attached(second), "rebuilt library")
 
 
 def test_every_model_field_is_stored(models, cache_dir):
     """Each dataclass field of a loaded model is in the entry (nothing relies
-    on a default), and the only field kept out of the model's tree is the
-    ClipLibrary, stored beside it."""
+    on a default), and the ClipLibrary attached to the model (no field of
+    it) is stored beside the model's tree."""
     path = real(models, "FBX/animation_with_skeleton.fbx")
     model = load_model(path)
-    tree = model_cache._encode(model, model_cache._Arrays())
-    assert set(tree["f"]) == {f.name for f in dataclasses.fields(model)} - {"library"}
+    tree = codec.encode(model, codec.Arrays())
+    assert set(tree["f"]) == {f.name for f in dataclasses.fields(model)}
     for kind, node in (("Skeleton", tree["f"]["skeleton"]), ("Mesh", tree["f"]["meshes"][0]),
                        ("Clip", tree["f"]["clips"][0]), ("Material", tree["f"]["materials"][0])):
         cls = getattr(model_module, kind)
         assert node["@c"] == f"model.{kind}" and set(node["f"]) == {f.name for f in dataclasses.fields(cls)}
-    key = model_cache.file_key(path)
-    stored = model_cache.read_entry(model_cache.entry_path(str(cache_dir), key), key, os.path.dirname(path))
-    assert isinstance(stored.library, ClipLibrary)
+    key = fingerprint.file_key(path)
+    stored = cache_entry.read_entry(model_cache.entry_path(str(cache_dir), key), key, os.path.dirname(path))
+    assert isinstance(attached(stored), ClipLibrary)
 
 
 def test_values_it_cannot_store_are_refused_not_dropped(tmp_path):
     model = load_model(BVH)
     model.warnings = [object()]
     with pytest.raises(TypeError, match="cannot cache"):
-        model_cache.write_entry(str(tmp_path / "x.model"), "k" * 64, model, ROOT)
+        cache_entry.write_entry(str(tmp_path / "x.model"), "k" * 64, model, ROOT)
     assert os.listdir(tmp_path) == []
 
 
 def test_a_library_it_cannot_store_is_rebuilt_on_each_hit(cache_dir, imports):
     model = load_model(BVH)
-    key = model_cache.file_key(BVH)
-    model.library.not_storable = lambda: None
+    key = fingerprint.file_key(BVH)
+    attached(model).not_storable = lambda: None
     os.makedirs(cache_dir, exist_ok=True)
     entry = model_cache.entry_path(str(cache_dir), key)
-    model_cache.write_entry(entry, key, model, os.path.dirname(BVH))
-    assert model_cache.read_entry(entry, key, os.path.dirname(BVH)).library is None
+    cache_entry.write_entry(entry, key, model, os.path.dirname(BVH))
+    assert attached(cache_entry.read_entry(entry, key, os.path.dirname(BVH))) is None
     again = load_model(BVH)
-    assert len(imports) == 1 and again.library is not None      # the first load only
-    assert_same(ClipLibrary(again), again.library)
+    assert len(imports) == 1 and attached(again) is not None    # the first load only
+    assert_same(ClipLibrary(again), attached(again))
 
 
 def test_shared_arrays_stay_shared(cache_dir):
     load_model(BVH)
     model = load_model(BVH)
-    rotation = model.library.animated[0][1]
+    rotation = attached(model).animated[0][1]
     assert rotation.values is model.clips[0].rotation.values
     assert rotation.values.flags.writeable
 
@@ -190,23 +200,57 @@ def test_the_key_is_the_content_not_the_path(cache_dir, imports, tmp_path):
     elsewhere = tmp_path / "other" / "renamed.bvh"
     elsewhere.parent.mkdir()
     shutil.copy(BVH, elsewhere)
-    assert model_cache.file_key(str(elsewhere)) == model_cache.file_key(BVH)
+    assert fingerprint.file_key(str(elsewhere)) == fingerprint.file_key(BVH)
     copy = load_model(str(elsewhere))
     assert len(imports) == 1 and copy.source == "renamed.bvh"
 
 
 def test_the_key_covers_the_loader_and_its_options(monkeypatch):
-    key = model_cache.file_key(BVH)
-    salt = model_cache.salt()
+    key = fingerprint.file_key(BVH)
+    salt = fingerprint.salt()
     assert len(key) == 64 and b"flags=" in salt and b"sources " in salt and b"assimp " in salt
     try:
         with monkeypatch.context() as patch:
-            patch.setattr(model_cache, "LOADER_VERSION", model_cache.LOADER_VERSION + 1)
-            model_cache.salt.cache_clear()
-            assert model_cache.file_key(BVH) != key
+            patch.setattr(fingerprint, "LOADER_VERSION", fingerprint.LOADER_VERSION + 1)
+            fingerprint.salt.cache_clear()
+            assert fingerprint.file_key(BVH) != key
     finally:
-        model_cache.salt.cache_clear()
-    assert model_cache.file_key(BVH) == key
+        fingerprint.salt.cache_clear()
+    assert fingerprint.file_key(BVH) == key
+
+
+def _our_imports(module: str) -> set[str]:
+    """The modules of ours (game.*, packages left out) that ``module`` imports anywhere."""
+    import ast
+
+    def source(name):
+        return os.path.join(ROOT, *name.split(".")) + ".py"
+
+    found = set()
+    for node in ast.walk(ast.parse(open(source(module)).read())):
+        if isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            names = [f"{node.module}.{alias.name}" for alias in node.names] + [node.module]
+        else:
+            continue
+        found.update(name for name in names if name.startswith("game.") and os.path.isfile(source(name)))
+    return found
+
+
+def test_the_key_covers_every_module_that_shapes_the_model():
+    """The fingerprinted sources are, by module name, exactly the modules a
+    load runs to build what is returned or stored: the worker's side (read,
+    sanitise, pack, hand over) and the cache's, with all they import."""
+    import importlib.util
+    todo, closure = ["game.io.worker.child", "game.io.cache.store"], set()
+    while todo:
+        module = todo.pop()
+        if module not in closure:
+            closure.add(module)
+            todo += sorted(_our_imports(module))
+    assert set(fingerprint.SOURCES) == closure
+    assert all(importlib.util.find_spec(name).origin.endswith(".py") for name in fingerprint.SOURCES)
 
 
 def test_errors_are_never_cached(cache_dir, imports, tmp_path):
@@ -254,7 +298,7 @@ def _corrupt(entry: str, how: str) -> None:
     elif how == "empty":
         data = bytearray()
     elif how == "other format version":
-        struct.pack_into("<I", data, 8, model_cache.FORMAT_VERSION + 1)
+        struct.pack_into("<I", data, 8, container.FORMAT_VERSION + 1)
     with open(entry, "wb") as handle:
         handle.write(data)
 
@@ -270,20 +314,20 @@ def test_a_corrupt_entry_is_ignored_and_rebuilt(cache_dir, imports, how):
     _corrupt(os.path.join(cache_dir, entry), how)
     reloaded = load_model(BVH)
     assert len(imports) == 2, "a bad entry was used"
-    assert_same(original, reloaded)
+    assert_same_load(original, reloaded)
     assert entries(cache_dir) == [entry]
-    assert_same(original, load_model(BVH))
+    assert_same_load(original, load_model(BVH))
     assert len(imports) == 2, "the entry was not rebuilt"
 
 
 def test_an_entry_of_another_loader_version_is_ignored(cache_dir, imports, monkeypatch):
     original = load_model(BVH)
-    key = model_cache.file_key(BVH)
+    key = fingerprint.file_key(BVH)
     entry = model_cache.entry_path(str(cache_dir), key)
     with monkeypatch.context() as patch:
-        patch.setattr(model_cache, "LOADER_VERSION", model_cache.LOADER_VERSION + 1)
-        model_cache.write_entry(entry, key, original, os.path.dirname(BVH))   # same name, other version
-    assert_same(original, load_model(BVH))
+        patch.setattr(fingerprint, "LOADER_VERSION", fingerprint.LOADER_VERSION + 1)
+        cache_entry.write_entry(entry, key, original, os.path.dirname(BVH))   # same name, other version
+    assert_same_load(original, load_model(BVH))
     assert len(imports) == 2
     load_model(BVH)
     assert len(imports) == 2
@@ -293,7 +337,7 @@ def test_an_entry_of_another_key_is_ignored(cache_dir, imports, tmp_path):
     other = tmp_path / "other.bvh"
     other.write_text(open(BVH).read() + "\n")           # other content, other key
     load_model(str(other))
-    key = model_cache.file_key(BVH)
+    key = fingerprint.file_key(BVH)
     (entry,) = entries(cache_dir)
     os.replace(os.path.join(cache_dir, entry), model_cache.entry_path(str(cache_dir), key))
     model = load_model(BVH)
@@ -309,7 +353,7 @@ def test_an_unwritable_cache_folder_only_turns_caching_off(tmp_path, monkeypatch
     first = load_model(BVH)
     second = load_model(BVH)
     assert len(imports) == 2
-    assert_same(first, second)
+    assert_same_load(first, second)
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")

@@ -118,7 +118,7 @@ def test_rotated_camera():
 
 
 def test_clicking_a_joint_of_a_real_model_picks_it():
-    from game.io.loader import load_model
+    from game.io.load import load_model
     from game.app.world import World
     model = load_model(os.path.join(ROOT, "assets", "models", "01_01.bvh"))
     world = World()

@@ -230,7 +230,7 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
     from pyglet import gl
     from systems.render import gl_draw
     from game.anim import skinning
-    from game.io.loader import load_model
+    from game.io.load import load_model
     from game.app.world import World
     model = load_model(os.path.join(models, name))
     world = World()
@@ -359,6 +359,6 @@ def test_a_skinned_crowd_draws_every_character_in_one_draw_per_mesh(window, mode
             return bool(drawn[max(line - 6, 0):line + 7, max(col - 6, 0):col + 7].any())
 
         assert group.count == 4 and all(covered(row) for row in range(4))
-        assert renderer.palette.size[1] == 4          # one texture row per character
+        assert renderer.meshes.palette.size[1] == 4   # one texture row per character
     finally:
         viewer.close()

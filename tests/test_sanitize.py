@@ -23,10 +23,10 @@ import pytest
 
 import builders
 from game.core import vqs
-from game.anim.clip_library import ClipLibrary
+from game.anim.clip_library import ClipLibrary, attach, attached, forget
 from game.core.errors import ModelError
-from game.core.model import KINDS, Clip, TrackSet
-from game.io.sanitize import sanitize_model
+from game.core.model import DEFAULT_TICKS_PER_SECOND, KINDS, Clip, TrackSet
+from game.io.sanitize.model import sanitize_model
 from game.app.world import World
 
 NAN, INF = np.nan, np.inf
@@ -149,10 +149,11 @@ def test_clean_model_is_left_alone(any_world):
                                          "rest_scale", "rest_matrix", "root_base")]
     sets = [clip.tracks(k) for k in KINDS]
     arrays = [(s.joints, s.offsets, s.times, s.values) for s in sets]
-    model.library = library = object()
+    library = object()
+    attach(model, library)
     assert sanitize_model(model) is model
     assert model.warnings == []
-    assert model.library is library                  # nothing changed: the cache stays
+    assert attached(model) is library                # nothing changed: the cache stays
     assert all(a is b for a, b in zip(before, [getattr(skel, a) for a in (
         "parents", "rest_translation", "rest_rotation", "rest_scale", "rest_matrix", "root_base")]))
     for kind, tracks, (j, o, t, v) in zip(KINDS, sets, arrays):
@@ -160,7 +161,7 @@ def test_clean_model_is_left_alone(any_world):
         assert now is tracks and now.joints is j and now.offsets is o and now.times is t \
             and now.values is v
     assert clip.duration == 2.0
-    model.library = None
+    forget(model)
     play(any_world, model)
 
 
@@ -356,13 +357,15 @@ def test_durations(any_world, duration, translation, expected, warning):
 
 
 def test_defaulted_ticks_per_second_pass_untouched():
-    clip = Clip(name="spin", duration=7.24, ticks_per_second=25.0, ticks_per_second_defaulted=True,
+    clip = Clip(name="spin", duration=7.24, ticks_per_second=DEFAULT_TICKS_PER_SECOND,
+                ticks_per_second_defaulted=True,
                 translation=builders.tracks({0: ([0, 7.24], [[0, 0, 0], [1, 0, 0]])}, 3),
                 rotation=TrackSet.empty(4), scale=TrackSet.empty(1))
     model = model_of(clip)
     sanitize_model(model)
     assert model.warnings == []
-    assert (clip.ticks_per_second, clip.ticks_per_second_defaulted, clip.duration) == (25.0, True, 7.24)
+    assert (clip.ticks_per_second, clip.ticks_per_second_defaulted, clip.duration) == \
+        (DEFAULT_TICKS_PER_SECOND, True, 7.24)
 
 
 @pytest.mark.parametrize("tps", [0.0, -30.0, NAN, INF])
@@ -371,7 +374,7 @@ def test_unusable_ticks_per_second_become_the_default(any_world, tps):
     clip.ticks_per_second = tps
     model = model_of(clip)
     sanitize_model(model)
-    assert (clip.ticks_per_second, clip.ticks_per_second_defaulted) == (25.0, True)
+    assert (clip.ticks_per_second, clip.ticks_per_second_defaulted) == (DEFAULT_TICKS_PER_SECOND, True)
     assert model.warnings == [f"clip 'walk': {tps:g} ticks per second is not usable; 25 used"]
     assert ClipLibrary(model).frame_seconds[0] == 1.0     # from the key spacing, not 1 / tps
     play(any_world, model)
@@ -538,27 +541,28 @@ def snapshot(model):
 
 def test_idempotent_and_deterministic(any_world):
     model = messy_model()
-    model.library = object()
+    attach(model, object())
     sanitize_model(model)
-    assert model.library is None                     # packed from the old data: dropped
+    assert attached(model) is None                   # packed from the old data: dropped
     warnings = list(model.warnings)
     assert len(warnings) == 13
     assert "joint 'spine' #2: rest scale is zero, NaN or inf; set to 1" in warnings
     first = snapshot(model)
     timing = [(c.duration, c.ticks_per_second, c.ticks_per_second_defaulted) for c in model.clips]
     assert timing == [(3.0, 25.0, False), (0.5, 25.0, False)]
-    model.library = library = object()
+    library = object()
+    attach(model, library)
     sanitize_model(model)
     assert model.warnings == warnings                # nothing new the second time
     assert [(c.duration, c.ticks_per_second, c.ticks_per_second_defaulted) for c in model.clips] == timing
-    assert model.library is library                  # nothing changed either
+    assert attached(model) is library                # nothing changed either
     assert all(a is b for a, b in zip(first, snapshot(model)))
     again = sanitize_model(messy_model())
     assert again.warnings == warnings
     assert all(np.array_equal(a, b, equal_nan=True) and a.dtype == b.dtype
                for a, b in zip(first, snapshot(again)))
     assert_clean(model)
-    model.library = None
+    forget(model)
     play(any_world, model)
 
 
@@ -566,12 +570,12 @@ def test_idempotent_and_deterministic(any_world):
 
 @pytest.mark.parametrize("name", ["BVH/01_01.bvh", "FBX/animation_with_skeleton.fbx", "X/BCN_Epileptic.X"])
 def test_real_files_are_unchanged(models, name):
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(os.path.join(models, name))
     loader_warnings = list(model.warnings)
     before = [a.copy() for a in snapshot(model)]
     timing = [(c.duration, c.ticks_per_second, c.ticks_per_second_defaulted) for c in model.clips]
-    library = model.library if hasattr(model, "library") else None
+    library = attached(model)
     clip_times = [np.linspace(-0.5, c.duration + 0.5, 23) for c in model.clips]
     # no cross-check: the numpy reference sampler disagrees with the kernel
     # on BCN_Epileptic.X (uneven rotation tracks beside single-key ones)
@@ -579,7 +583,7 @@ def test_real_files_are_unchanged(models, name):
     sanitize_model(model)
     assert model.warnings == loader_warnings
     if library is not None:
-        assert model.library is library
+        assert attached(model) is library
     after = snapshot(model)
     assert all(np.array_equal(a, b) and a.dtype == b.dtype for a, b in zip(before, after))
     assert [(c.duration, c.ticks_per_second, c.ticks_per_second_defaulted) for c in model.clips] == timing

@@ -7,7 +7,7 @@ import pytest
 from builders import axis_angle
 from game.anim import skinning
 from game.core import vqs
-from game.io.loader import load_model
+from game.io.load import load_model
 from game.core.model import Mesh
 from game.app.world import World
 

@@ -8,6 +8,7 @@ import pytest
 import builders
 from builders import axis_angle
 from game.analysis import diagnostics
+from game.core import topology
 from game.ui import timeline
 from game.ui.timeline import ClipListLayout, ClipListState, Rect, Scrub, TimelineLayout
 
@@ -71,7 +72,7 @@ def test_frame_label():
 
 def test_frame_label_of_a_real_clip():
     from game.anim.clip_library import ClipLibrary
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(BVH)
     library = ClipLibrary.for_model(model)
     text = timeline.frame_label(1.0, float(library.durations[0]), float(library.frame_seconds[0]))
@@ -110,8 +111,7 @@ def test_ticks_include_the_hidden_helpers_folded_into_the_joint(layout):
     skel.hidden[1] = True
     clip = builders.clip(1.0, translation={2: ([0.0, 1.0], np.zeros((2, 3)))},
                          rotation={1: ([0.5], [[1.0, 0, 0, 0]]), 0: ([0.25], [[1.0, 0, 0, 0]])})
-    assert timeline.folded_joints(skel, 2) == [2, 1]
-    assert timeline.folded_joints(skel, 0) == [0]
+    assert topology.folded_joints(skel.parents, skel.hidden, 2) == [2, 1]     # what is folded in
     assert list(timeline.joint_ticks(layout, clip, skel, 2)) == [18, 400, 782]
 
 
@@ -125,7 +125,7 @@ def test_dense_keys_give_at_most_one_tick_per_pixel():
 
 
 def test_ticks_of_a_real_joint(layout):
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(BVH)
     clip = model.clips[0]
     hips = model.skeleton.names.index("Hips")

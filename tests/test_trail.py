@@ -120,7 +120,7 @@ def test_sampler_caches_and_recomputes():
 
 
 def test_trail_of_a_mocap_joint(world):
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(BVH)
     library = ClipLibrary.for_model(model)
     hand = model.skeleton.names.index("LeftHand")

@@ -217,7 +217,8 @@ def test_the_open_clip_list_draws_its_rows_above_the_timeline(window):
 # --- the 3D part: trail and selected cube ------------------------------------------------------
 
 def test_the_trail_is_drawn_through_the_selected_joint(window, cmu):
-    from systems.render.render import BACKGROUND, TRAIL_FUTURE, TRAIL_PAST
+    from systems.render.lines import TRAIL_FUTURE, TRAIL_PAST
+    from systems.render.render import BACKGROUND
     viewer, renderer = cmu
     overlays = viewer.overlays
     overlays.joints = overlays.bones = overlays.grid = overlays.mesh = False
@@ -278,7 +279,7 @@ def _distance_to_polyline(pixels, line):
 
 
 def test_the_selected_joint_cube_is_lit(window, cmu):
-    from systems.render.render import SELECTED_COLOR
+    from systems.render.skeleton import SELECTED_COLOR
     viewer, renderer = cmu
     overlays = viewer.overlays
     overlays.bones = overlays.grid = overlays.mesh = False

@@ -131,7 +131,7 @@ def test_a_crowd_spawned_and_removed_at_random_keeps_every_pose(dtype):
     """Real CMU clip, characters at their own times and speeds, spawned and
     removed at random while playing: each has exactly the pose one character
     alone has at its time (float32: within float32 rounding of the model size)."""
-    from game.io.loader import load_model
+    from game.io.load import load_model
     from game.app.world import World
     model = load_model(os.path.join(os.path.dirname(__file__), "..", "assets", "models", "01_01.bvh"))
     duration = model.clips[0].duration

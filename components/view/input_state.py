@@ -12,7 +12,9 @@ A key pressed while Ctrl is held is recorded as "CTRL+<name>" (for example
 :func:`key_with_modifiers`).  Releasing a key releases both its names, so
 letting go of Ctrl first leaves nothing held.
 
-Mouse buttons are "LEFT", "MIDDLE" and "RIGHT".  Two kinds of pixels:
+Mouse buttons are "LEFT", "MIDDLE" and "RIGHT"; what each one's drag
+records is named below (``LOOK_BUTTON`` ...: the key-binding table,
+game/ui/bindings.py, lists them from here).  Two kinds of pixels:
 positions (``mouse_x/y``, ``clicks``) are framebuffer pixels (what the
 renderer and picking project into; on a HiDPI screen twice the window's
 coordinates), origin bottom-left; drag deltas (``look_*``, ``orbit_*``,
@@ -27,6 +29,13 @@ from dataclasses import dataclass, field
 CTRL_PREFIX = "CTRL+"
 MODIFIER_KEYS = frozenset({"SHIFT", "CTRL"})   # never prefixed
 CLICK_SLOP_PIXELS = 4.0     # a left press travelling further (window pixels) is a drag, not a click
+
+# which button's drag goes where (the window passes button names through)
+LOOK_BUTTON = "RIGHT"       # look_dx/dy
+ORBIT_BUTTON = "LEFT"       # orbit_dx/dy (after the click slop)
+PAN_BUTTON = "MIDDLE"       # pan_dx/dy
+CLICK_BUTTON = ORBIT_BUTTON  # a press of it released within the slop is a click
+WHEEL = "WHEEL"             # not a button: the wheel (scroll_y), named for the binding table
 
 
 def key_with_modifiers(name: str, ctrl: bool) -> str:
@@ -108,26 +117,26 @@ class InputState:
         """``button`` went down at (x, y) framebuffer pixels (a left press the
         UI took must not be recorded)."""
         self.mouse_motion(x, y)
-        if button == "LEFT":
+        if button == ORBIT_BUTTON:
             self.orbit_active = True
             self.click_start, self.click_travel = (float(x), float(y)), 0.0
             self.held_back_dx = self.held_back_dy = 0.0
-        elif button == "MIDDLE":
+        elif button == PAN_BUTTON:
             self.pan_active = True
-        elif button == "RIGHT":
+        elif button == LOOK_BUTTON:
             self.look_active = True
 
     def mouse_release(self, button: str, x: float, y: float) -> None:
         """``button`` went up at (x, y): a left press still within the slop is a click."""
         self.mouse_motion(x, y)
-        if button == "LEFT":
+        if button == CLICK_BUTTON:
             if self.orbit_active and self.click_start is not None:
                 self.clicks.append(self.click_start)
             self.orbit_active = False
             self._forget_click()
-        elif button == "MIDDLE":
+        elif button == PAN_BUTTON:
             self.pan_active = False
-        elif button == "RIGHT":
+        elif button == LOOK_BUTTON:
             self.look_active = False
 
     def mouse_drag(self, buttons, x: float, y: float, dx: float, dy: float) -> None:
@@ -136,12 +145,12 @@ class InputState:
         self.mouse_motion(x, y)
         if not (math.isfinite(dx) and math.isfinite(dy)):
             return
-        if "LEFT" in buttons and self.orbit_active:
+        if ORBIT_BUTTON in buttons and self.orbit_active:
             self._left_drag(dx, dy)
-        if "MIDDLE" in buttons and self.pan_active:
+        if PAN_BUTTON in buttons and self.pan_active:
             self.pan_dx += dx
             self.pan_dy += dy
-        if "RIGHT" in buttons and self.look_active:
+        if LOOK_BUTTON in buttons and self.look_active:
             self.look_dx += dx
             self.look_dy += dy
 

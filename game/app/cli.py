@@ -89,7 +89,7 @@ def run(argv: list[str]) -> int:
         raise UsageError("--time must be a finite number of seconds")
     if not (math.isfinite(args.crossfade) and 0 <= args.crossfade <= 10):
         raise UsageError("--crossfade must be between 0 and 10 seconds")
-    from game.io import import_worker
+    from game.io.worker import process as import_worker
     import_worker.prestart()          # its start-up overlaps with ours
     if args.screenshot:
         from game.app import screenshot
@@ -97,10 +97,10 @@ def run(argv: list[str]) -> int:
                               args.crowd, select=args.select)
         return 0
     if not (args.info or args.export_poses):
-        from game.io.loader import check_readable
+        from game.io.load import check_readable
         check_readable(args.model)
         return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select)
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(args.model)
     model.source = args.model
     clip = model.find_clip(args.clip)

@@ -1,4 +1,5 @@
-"""pyglet key symbols -> the key names of components/view/input_state.py."""
+"""pyglet key symbols -> the key names of components/view/input_state.py
+(the names game/ui/bindings.py binds)."""
 from __future__ import annotations
 
 from pyglet.window import key
@@ -12,6 +13,7 @@ _SPECIAL = {
     key.BRACKETLEFT: "BRACKETLEFT", key.BRACKETRIGHT: "BRACKETRIGHT",
     key.F1: "F1", key.ESCAPE: "ESCAPE", key.PAGEUP: "PAGEUP", key.PAGEDOWN: "PAGEDOWN",
     key.TAB: "TAB", key.F5: "F5", key.COMMA: "COMMA", key.PERIOD: "PERIOD",
+    key.RETURN: "RETURN", key.NUM_ENTER: "RETURN",
 }
 
 

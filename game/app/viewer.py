@@ -28,8 +28,8 @@ from game.app.frame_clock import FixedStepper
 from game.app.world import World
 from game.core.errors import ModelError
 from game.core.model import Model
-from game.ui import camera_math
-from game.ui.viewer_ui import ModelUi, ViewerUi
+from game.ui import bindings, camera_math
+from game.ui.viewer_ui import ModelUi, UiContext, ViewerUi
 from systems.animation import root_motion
 from systems.control import camera_control, overlay_control, playback_control
 
@@ -51,7 +51,7 @@ class Prepared:
 def prepare(path: str, clip_key=None) -> Prepared:
     """Load, pack the clips, warm the kernels and measure the bounds (thread-safe: no esper)."""
     from game.analysis.framing import skeleton_bounds
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(path)
     clip = model.find_clip(clip_key, source=path)
     library = ClipLibrary.for_model(model)
@@ -69,10 +69,13 @@ class Viewer:
         self.crowd: list[int] = []           # characters beyond the first
         # float32 poses: half the memory traffic
         self.world = World(dtype=np.float32, crossfade=max(float(crossfade), 0.0))
-        self.ui = ViewerUi(self)
         self.input = InputState()
         self.overlays = Overlays()
         self.camera = Camera()
+        self.ui = ViewerUi(UiContext(
+            playback=self.playback, model=lambda: self.model, overlays=self.overlays,
+            camera=self.camera, store=self.world.store,
+            play_clip=lambda clip: playback_control.play_clip(clip, self.world.name)))
         self.timings: dict[str, float] = {}
         self.frame_timings: dict[str, float] = {}
         self.world.activate()
@@ -223,11 +226,12 @@ class Viewer:
             path = self.input.dropped[-1]
             self.input.dropped.clear()
             self.open(path)
-        if "F5" in self.input.pressed:
-            self.input.pressed[:] = [k for k in self.input.pressed if k != "F5"]
+        if any(k in bindings.keys_for("app.reload") for k in self.input.pressed):
+            self.input.pressed[:] = [k for k in self.input.pressed if k not in bindings.keys_for("app.reload")]
             self.reload()
         if self.character is not None:
-            change = 10 * (self.input.pressed.count("PERIOD") - self.input.pressed.count("COMMA"))
+            change = 10 * (sum(k in bindings.keys_for("app.crowd_add") for k in self.input.pressed)
+                           - sum(k in bindings.keys_for("app.crowd_remove") for k in self.input.pressed))
             if change:
                 self.resize_crowd(self.crowd_size + change)
 
@@ -286,14 +290,17 @@ class Viewer:
         if playback is not None:
             lines.append(self._playback_line(playback))
             if self.crowd_size > 1:
-                lines.append(f"characters {self.crowd_size}   ( , / . remove / add 10)")
+                lines.append(f"characters {self.crowd_size}   "
+                             f"( {bindings.label('app.crowd_remove', 'app.crowd_add')} remove / add 10)")
             store = self.world.store
-            lines.append(f"camera {self.camera.mode} (C)   crossfade {store.crossfade:g} s (O)   "
-                         f"root motion {'in place' if store.in_place else 'on'} (Y)")
+            lines.append(f"camera {self.camera.mode} ({bindings.label('camera.mode')})   "
+                         f"crossfade {store.crossfade:g} s ({bindings.label('clip.crossfade')})   "
+                         f"root motion {'in place' if store.in_place else 'on'} "
+                         f"({bindings.label('playback.in_place')})")
             joint = self.ui.selected_joint()
             if joint >= 0 and self.overlays.weights:
                 lines.append(f"selected joint: {self.model.skeleton.names[joint]}")
-        lines.append("H: help")
+        lines.append(f"{bindings.first_key_label('overlay.help')}: help")
         return "\n".join(lines)
 
     def _playback_line(self, playback: Playback) -> str:

@@ -3,8 +3,9 @@
 Event handlers only record input into the viewer's InputState (keys with
 Ctrl as "CTRL+<name>", mouse positions in framebuffer pixels, drag deltas
 in window pixels); a left press the viewer's UI claims (``ui_press``) goes
-to ``ui_drag`` / ``ui_release`` instead.  The scheduled update runs the
-fixed steps; on_draw renders.  Imports pyglet's
+to ``ui_drag`` / ``ui_release`` instead; the quit key (``app.quit`` of
+game/ui/bindings.py, Esc) closes the window unless the clip list is open.
+The scheduled update runs the fixed steps; on_draw renders.  Imports pyglet's
 window and GL: only ``main.py`` in window mode reaches this module.
 """
 from __future__ import annotations
@@ -18,16 +19,15 @@ from components.view.input_state import key_with_modifiers
 from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
 from game.core.errors import DisplayError
 from game.app.keymap import key_name
+from game.ui import bindings
 
 WINDOW_SIZE = (1280, 720)
-_EXTRA_KEYS = {pyglet.window.key.RETURN: "RETURN", pyglet.window.key.NUM_ENTER: "RETURN"}
 _BUTTONS = {pyglet.window.mouse.LEFT: "LEFT", pyglet.window.mouse.MIDDLE: "MIDDLE",
             pyglet.window.mouse.RIGHT: "RIGHT"}
-
-
-def _key_name(symbol):
-    """game.app.keymap's name for ``symbol``, plus the keys it does not name yet."""
-    return key_name(symbol) or _EXTRA_KEYS.get(symbol)
+QUIT_KEYS = frozenset(bindings.keys_for("app.quit"))
+# the button whose presses the viewer's UI may claim (timeline, clip name, clip list)
+UI_BUTTONS = frozenset(button for action in ("timeline.jump", "timeline.scrub", "timeline.clip_list")
+                       for button in bindings.keys_for(action))
 
 
 def _button_name(button):
@@ -72,9 +72,9 @@ class ViewerWindow:
         return x * sx, y * sy
 
     def on_key_press(self, symbol, modifiers):
-        name = _key_name(symbol)
+        name = key_name(symbol)
         ui = getattr(self.viewer, "ui", None)
-        if name == "ESCAPE" and not (ui is not None and ui.clip_list.is_open):   # Esc closes the list first
+        if name in QUIT_KEYS and not (ui is not None and ui.clip_list.is_open):   # Esc closes the list first
             self.window.close()
             return pyglet.event.EVENT_HANDLED
         if name:
@@ -82,7 +82,7 @@ class ViewerWindow:
         return pyglet.event.EVENT_HANDLED
 
     def on_key_release(self, symbol, modifiers):
-        name = _key_name(symbol)
+        name = key_name(symbol)
         if name:
             self.viewer.input.release(name)      # with and without CTRL+
 
@@ -91,7 +91,7 @@ class ViewerWindow:
 
     def on_mouse_press(self, x, y, button, modifiers):
         fx, fy = self._framebuffer(x, y)
-        if button == pyglet.window.mouse.LEFT:
+        if _button_name(button) in UI_BUTTONS:
             ui_press = self._ui("ui_press")
             if ui_press is not None and ui_press(fx, fy):
                 self._ui_captured = True            # the timeline has it: no camera, no click
@@ -103,7 +103,7 @@ class ViewerWindow:
 
     def on_mouse_release(self, x, y, button, modifiers):
         fx, fy = self._framebuffer(x, y)
-        if button == pyglet.window.mouse.LEFT and self._ui_captured:
+        if _button_name(button) in UI_BUTTONS and self._ui_captured:
             self._end_ui(fx, fy)
             return pyglet.event.EVENT_HANDLED
         name = _button_name(button)
@@ -113,8 +113,8 @@ class ViewerWindow:
     def on_mouse_drag(self, x, y, dx, dy, buttons, modifiers):
         fx, fy = self._framebuffer(x, y)
         names = {name for button, name in _BUTTONS.items() if buttons & button}
-        if self._ui_captured and "LEFT" in names:
-            names.discard("LEFT")
+        if self._ui_captured and names & UI_BUTTONS:
+            names -= UI_BUTTONS
             ui_drag = self._ui("ui_drag")
             if ui_drag is not None:
                 ui_drag(fx, fy)

@@ -41,13 +41,13 @@ if mode == "bare":
     lib.release_import(scene)
 elif mode == "in-process":
     assimp_abi.library()
-    from game.io.loader import load_model_in_process
+    from game.io.load import load_model_in_process
     from game.anim.clip_library import ClipLibrary
     start = time.perf_counter()
     ClipLibrary.for_model(load_model_in_process({path!r}))
 else:
-    from game.io import import_worker
-    from game.io.loader import load_model
+    from game.io.worker import process as import_worker
+    from game.io.load import load_model
     from game.anim.clip_library import ClipLibrary
     import_worker.worker().wait_ready()
     start = time.perf_counter()
@@ -128,7 +128,7 @@ def _naive_update(model, characters: int, frames: int) -> float:
 _KERNEL_STARTUP = """
 import sys, time
 sys.path.insert(0, {root!r})
-from game.io.loader import load_model
+from game.io.load import load_model
 model = load_model({path!r})
 start = time.perf_counter()
 import game.anim.kernels
@@ -196,7 +196,8 @@ def _clip_bytes(model) -> int:
 
 def _print_crowd_notes(model, rows: list[dict], path: str) -> None:
     by_n = {r["characters"]: r for r in rows}
-    animated = len(np.unique(np.concatenate([t.joints for t in model.library.animated[0]])))
+    from game.anim.clip_library import ClipLibrary
+    animated = len(np.unique(np.concatenate([t.joints for t in ClipLibrary.for_model(model).animated[0]])))
     print(f"joints: every posed joint counts ({model.skeleton.count} = {animated} animated "
           f"+ {model.skeleton.count - animated} end sites)")
     if 1000 in by_n:
@@ -255,7 +256,7 @@ def main(argv=None) -> int:
         from game.bench import render as bench_render
         width, height = (int(v) for v in args.size.lower().split("x"))
         return bench_render.print_table(command, args.file, args.characters, args.frames, (width, height))
-    from game.io.loader import load_model
+    from game.io.load import load_model
     model = load_model(args.file)
     if args.what == "update":
         print(f"command: {command}")

@@ -47,10 +47,8 @@ class Skeleton:
 
     def visible_parent(self, joint: int) -> int:
         """Nearest ancestor that is not a hidden helper, or -1."""
-        parent = int(self.parents[joint])
-        while parent >= 0 and self.hidden[parent]:
-            parent = int(self.parents[parent])
-        return parent
+        from game.core import topology
+        return topology.visible_parent(self.parents, self.hidden, joint)
 
 
 @dataclass

@@ -3,14 +3,10 @@
 Units are the model's own for translations, seconds for times, degrees for
 Euler angles.  Quaternions are **w, x, y, z** (see :mod:`game.core.vqs`).
 
-Euler angles are **Blender's 'XYZ' order**: ``R = Rz(z) @ Ry(y) @ Rx(x)``
-for column vectors, i.e. rotate about the parent's X axis first, then its
-Y, then its Z (extrinsic X, Y, Z; the same as intrinsic Z, Y', X'').  They
-are shown as ``(x, y, z)`` with ``x`` and ``z`` in (-180, 180] and ``y``
-in [-90, 90].  At the gimbal lock (``|y| = 90``, where only ``x - z``
-(y = +90) or ``x + z`` (y = -90) is defined) ``z`` is reported as 0 and
-``x`` carries the whole angle; the rotation rebuilt from the three angles
-is still the original one.
+Euler angles are **Blender's 'XYZ' order** (``R = Rz(z) @ Ry(y) @ Rx(x)``;
+``x``, ``z`` in (-180, 180], ``y`` in [-90, 90]; z = 0 at the gimbal lock),
+from :mod:`game.core.euler`.  The visible joint tree and the helpers folded
+into a joint are :mod:`game.core.topology`'s.
 
 Hidden helper joints (assimp's FBX pivot nodes) are never selected: the
 panel shows a visible joint with its visible parent and children, its
@@ -24,80 +20,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from game.core import vqs
+from game.core import topology, vqs
+from game.core.euler import euler_xyz_from_quat
 from game.core.model import KINDS, Model, Skeleton
-from game.ui.timeline import folded_joints
+from game.core.topology import VisibleTree
 
-GIMBAL_COS = 1e-6      # |cos(y)| below this is the gimbal lock
 LINE_WIDTH = 52        # characters of a panel line at most (longer names are cut with "...")
-
-
-# --- Euler angles --------------------------------------------------------------------------
-
-def quat_from_euler_xyz(degrees) -> np.ndarray:
-    """Unit quaternions (w, x, y, z) of Euler angles ``(..., 3)`` = (x, y, z)
-    degrees in Blender's 'XYZ' order: ``q = qz * qy * qx`` (x applied first)."""
-    half = np.radians(np.asarray(degrees, np.float64)) / 2
-    c, s = np.cos(half), np.sin(half)
-    zeros = np.zeros_like(c[..., 0])
-    qx = np.stack([c[..., 0], s[..., 0], zeros, zeros], -1)
-    qy = np.stack([c[..., 1], zeros, s[..., 1], zeros], -1)
-    qz = np.stack([c[..., 2], zeros, zeros, s[..., 2]], -1)
-    return vqs.quat_multiply(qz, vqs.quat_multiply(qy, qx))
-
-
-def euler_xyz_from_quat(q) -> np.ndarray:
-    """Euler angles (x, y, z) in degrees, Blender's 'XYZ' order, of unit
-    quaternions ``(..., 4)`` (w, x, y, z); see the module docstring for the
-    ranges and the gimbal lock (z = 0 there)."""
-    r = vqs.quat_to_matrix3(vqs.quat_normalize(q))
-    sin_y = np.clip(-r[..., 2, 0], -1.0, 1.0)
-    cos_y = np.hypot(r[..., 0, 0], r[..., 1, 0])
-    locked = cos_y < GIMBAL_COS
-    x = np.where(locked, np.arctan2(-r[..., 1, 2], r[..., 1, 1]), np.arctan2(r[..., 2, 1], r[..., 2, 2]))
-    y = np.arctan2(sin_y, cos_y)
-    z = np.where(locked, 0.0, np.arctan2(r[..., 1, 0], r[..., 0, 0]))
-    out = np.degrees(np.stack([x, y, z], -1))
-    return np.where(out <= -180.0, out + 360.0, out) + 0.0      # (-180, 180], no -0.0
 
 
 # --- the visible joint tree ------------------------------------------------------------------
 
-class VisibleTree:
-    """Parent, children and siblings among the visible joints of a skeleton
-    (hidden helpers skipped: a joint's parent is its nearest visible
-    ancestor, its children the nearest visible descendants).  Roots (no
-    visible parent) are each other's siblings.  Built once per skeleton."""
-
-    def __init__(self, skeleton: Skeleton):
-        self.skeleton = skeleton
-        self.visible = skeleton.visible_indices()
-        self.parent = {int(j): skeleton.visible_parent(int(j)) for j in self.visible}
-        self.children: dict[int, list[int]] = {}
-        for joint in self.visible:                      # skeleton (parent-first) order
-            self.children.setdefault(self.parent[int(joint)], []).append(int(joint))
-        self.position = {int(j): k for k, j in enumerate(self.visible)}
-
-    def siblings(self, joint: int) -> list[int]:
-        """The visible children of ``joint``'s visible parent (roots: the
-        visible roots), ``joint`` included, in skeleton order."""
-        return self.children[self.parent[joint]]
-
-    def visible_joint(self, joint: int) -> int:
-        """``joint`` itself when visible; for a hidden helper the visible
-        joint it is folded into (its first visible descendant), else its
-        nearest visible ancestor; -1 when nothing is visible."""
-        if joint in self.parent:
-            return joint
-        parents = self.skeleton.parents
-        for candidate in range(joint + 1, self.skeleton.count):
-            ancestor = int(parents[candidate])
-            while ancestor > joint:
-                ancestor = int(parents[ancestor])
-            if ancestor == joint and candidate in self.parent:
-                return candidate
-        ancestor = self.skeleton.visible_parent(joint)
-        return ancestor if ancestor >= 0 else (int(self.visible[0]) if len(self.visible) else -1)
+def visible_tree(skeleton: Skeleton) -> VisibleTree:
+    """The :class:`game.core.topology.VisibleTree` of ``skeleton`` (build it
+    once per skeleton and pass it to the functions below)."""
+    return VisibleTree(skeleton.parents, skeleton.hidden)
 
 
 DIRECTIONS = ("parent", "child", "previous", "next")
@@ -114,7 +50,7 @@ def navigate(skeleton: Skeleton, joint: int, direction: str, tree: VisibleTree |
     A hidden ``joint`` first becomes its visible joint
     (:meth:`VisibleTree.visible_joint`); -1 when the skeleton has no visible joint.
     """
-    tree = tree or VisibleTree(skeleton)
+    tree = tree or visible_tree(skeleton)
     joint = tree.visible_joint(int(joint))
     if joint < 0:
         return -1
@@ -136,7 +72,7 @@ def navigate_selected(skeleton: Skeleton, selected: int, direction: str,
     """Like :func:`navigate` on the viewer's selection, an index among the
     visible joints (taken modulo their count, as the renderer does);
     returns the new index among the visible joints (0 when there are none)."""
-    tree = tree or VisibleTree(skeleton)
+    tree = tree or visible_tree(skeleton)
     if not len(tree.visible):
         return 0
     joint = int(tree.visible[selected % len(tree.visible)])
@@ -150,7 +86,8 @@ def folded_local(skeleton: Skeleton, local_t, local_q, local_s, joint: int):
     ``(t (3,), q (4,) w x y z, s)``: the locals of the hidden helpers between
     them composed parent-first with the joint's own.  ``local_*`` are one
     character's arrays ``(J, 3)``, ``(J, 4)``, ``(J,)``."""
-    chain = folded_joints(skeleton, joint)          # the joint, then its helpers upwards
+    # the joint, then its helpers upwards
+    chain = topology.folded_joints(skeleton.parents, skeleton.hidden, joint)
     t, q, s = (np.asarray(a, np.float64) for a in (local_t[chain[-1]], local_q[chain[-1]], local_s[chain[-1]]))
     for j in reversed(chain[:-1]):
         t, q, s = vqs.compose((t, q, s), (np.asarray(local_t[j], np.float64),
@@ -243,15 +180,15 @@ def inspect(model: Model, joint: int, local, world: np.ndarray, clip: int,
     ``clip``: the clip index (``len(model.clips)`` or more: the rest pose).
     """
     skeleton = model.skeleton
-    tree = tree or VisibleTree(skeleton)
+    tree = tree or visible_tree(skeleton)
     names = skeleton.names
     parent = tree.parent.get(joint, skeleton.visible_parent(joint))
     t, q, s = local
     wt, wq, ws, nonuniform = vqs.from_matrix(np.asarray(world, np.float64))
     clip_name = model.clips[clip].name if 0 <= clip < len(model.clips) else None
+    keys = key_counts(model, clip, topology.folded_joints(skeleton.parents, skeleton.hidden, joint))
     return Inspection(int(joint), names[joint], names[parent] if parent >= 0 else None,
-                      [names[c] for c in tree.children.get(joint, [])],
-                      clip_name, key_counts(model, clip, folded_joints(skeleton, joint)),
+                      [names[c] for c in tree.children.get(joint, [])], clip_name, keys,
                       np.asarray(t, np.float64), vqs.quat_normalize(q), float(s),
                       wt, wq, float(ws), bool(nonuniform))
 

@@ -24,7 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from game.anim.clock import frame_number
+from game.core import topology
 from game.core.model import KINDS, Clip, Model, Skeleton
+from game.ui import bindings
 
 MARGIN = 10          # pixels around the bar (left, right, below)
 BAR_HEIGHT = 40      # pixels
@@ -124,17 +126,6 @@ def frame_label(seconds: float, duration: float, frame_seconds: float) -> str:
 
 # --- key ticks and flip marks -------------------------------------------------------------
 
-def folded_joints(skeleton: Skeleton, joint: int) -> list[int]:
-    """``joint`` and the hidden helper joints folded into it (its hidden
-    ancestors up to its nearest visible one): their keys move it too."""
-    out = [int(joint)]
-    parent = int(skeleton.parents[joint])
-    while parent >= 0 and skeleton.hidden[parent]:
-        out.append(parent)
-        parent = int(skeleton.parents[parent])
-    return out
-
-
 def key_times(clip: Clip | None, joints) -> np.ndarray:
     """Sorted unique seconds of every key of the translation, rotation and
     scale tracks of ``joints`` (an index or indices) in ``clip``; empty for
@@ -156,7 +147,8 @@ def joint_ticks(layout: TimelineLayout, clip: Clip | None, skeleton: Skeleton, j
     joints) in ``clip``: sorted, unique, at most one per pixel."""
     if clip is None:
         return np.zeros(0, np.int64)
-    return layout.pixels(key_times(clip, folded_joints(skeleton, joint)), clip.duration)
+    return layout.pixels(key_times(clip, topology.folded_joints(skeleton.parents, skeleton.hidden, joint)),
+                         clip.duration)
 
 
 def flip_pixels(layout: TimelineLayout, table, duration: float, joints=None) -> dict[str, np.ndarray]:
@@ -219,14 +211,18 @@ class ClipListLayout:
 class ClipListState:
     """Whether the clip list is open, the highlighted row and the first row shown.
 
-    Keys (names of ``components.view.input_state``) while open: UP / DOWN move
-    the highlight by one, PAGEUP / PAGEDOWN by a page, HOME / END to the
-    first / last clip (all clamped, no wrap); RETURN picks the highlighted
-    clip and closes; ESCAPE closes.  The highlight is kept on screen by
-    scrolling ``first``.
+    Keys while open (the ``list.*`` bindings of game/ui/bindings.py: Up /
+    Down, PageUp / PageDown, Home / End, Enter, Esc): ``list.up`` /
+    ``list.down`` move the highlight by one, ``list.page_up`` /
+    ``list.page_down`` by a page, ``list.first`` / ``list.last`` to the
+    first / last clip (all clamped, no wrap); ``list.pick`` picks the
+    highlighted clip and closes; ``list.close`` closes.  The highlight is
+    kept on screen by scrolling ``first``.
     """
 
-    KEYS = frozenset({"UP", "DOWN", "PAGEUP", "PAGEDOWN", "HOME", "END", "RETURN", "ESCAPE"})
+    ACTIONS = bindings.actions_by_key(("list.up", "list.down", "list.page_up", "list.page_down",
+                                       "list.first", "list.last", "list.pick", "list.close"))
+    KEYS = frozenset(ACTIONS)
 
     def __init__(self, count: int):
         self.count = int(count)
@@ -266,16 +262,17 @@ class ClipListState:
     def key(self, name: str, visible: int) -> tuple[bool, int | None]:
         """Apply a key: (consumed, picked clip index or None).  Nothing is
         consumed while closed, nor keys other than :attr:`KEYS`."""
-        if not self.is_open or name not in self.KEYS:
+        action = self.ACTIONS.get(name)
+        if not self.is_open or action is None:
             return False, None
         page = max(int(visible), 1)
-        steps = {"UP": -1, "DOWN": 1, "PAGEUP": -page, "PAGEDOWN": page,
-                 "HOME": -self.count, "END": self.count}
-        if name in steps:
-            self.move(steps[name], visible)
+        steps = {"list.up": -1, "list.down": 1, "list.page_up": -page, "list.page_down": page,
+                 "list.first": -self.count, "list.last": self.count}
+        if action in steps:
+            self.move(steps[action], visible)
             return True, None
         self.close()
-        return True, (self.highlight if name == "RETURN" else None)
+        return True, (self.highlight if action == "list.pick" else None)
 
     def click(self, layout: ClipListLayout, x: float, y: float) -> int | None:
         """A click while open: on a row, pick that clip (and close); anywhere

@@ -8,24 +8,41 @@ their own times); clip changes from the list apply to every character,
 like the ``[`` / ``]`` keys.  Pixel coordinates are framebuffer pixels,
 origin bottom-left (as ``InputState`` and the renderer use).
 
-Keys handled here, before the systems see them:
-``TAB`` opens / closes the clip list (while open it takes UP / DOWN /
-PAGEUP / PAGEDOWN / HOME / END / RETURN / ESCAPE); ``CTRL+UP`` /
-``CTRL+DOWN`` / ``CTRL+LEFT`` / ``CTRL+RIGHT`` select the parent / first
-child / previous / next sibling joint; ``I`` the inspector, ``T`` the
-motion trail; ``O`` cycles the crossfade length.
+Keys handled here, before the systems see them (the bindings of
+game/ui/bindings.py named in brackets; the defaults): Tab opens / closes the
+clip list (``clip.list``; while open it takes its ``list.*`` keys: Up / Down,
+PageUp / PageDown, Home / End, Enter, Esc); Ctrl+Up / Ctrl+Down / Ctrl+Left /
+Ctrl+Right select the parent / first child / previous / next sibling joint
+(``select.*``); I the inspector (``ui.inspector``), T the motion trail
+(``ui.trail``); O cycles the crossfade length (``clip.crossfade``).
+
+The UI reaches the viewer only through a :class:`UiContext`: the first
+character's playback, the model, the overlays, the camera, the pose store
+(crossfade length, root motion in place) and "every character plays this
+clip".
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
+
 import numpy as np
 
+from components.character.playback import Playback
+from components.view.camera import Camera
+from components.view.overlays import Overlays
 from game.analysis import diagnostics, trail
 from game.anim import root_motion
-from game.ui import camera_math, inspector, picking, timeline
+from game.anim.pose_store import PoseStore
+from game.core import topology
+from game.core.model import Model
+from game.ui import bindings, camera_math, inspector, picking, timeline
 
-CROSSFADES = (0.0, 0.1, 0.25, 0.5, 1.0)      # seconds, cycled by O
-NAVIGATION = {"CTRL+UP": "parent", "CTRL+DOWN": "child", "CTRL+LEFT": "previous",
-              "CTRL+RIGHT": "next"}
+CROSSFADES = (0.0, 0.1, 0.25, 0.5, 1.0)      # seconds, cycled by clip.crossfade (O)
+NAVIGATION = bindings.key_map({"select.parent": "parent", "select.child": "child",
+                               "select.previous_sibling": "previous", "select.next_sibling": "next"})
+# key -> action, for the other keys the UI takes
+ACTIONS = bindings.actions_by_key(("clip.list", "ui.inspector", "ui.trail", "clip.crossfade"))
 FLIP_HIGHLIGHT_SECONDS = 0.1   # a joint is highlighted this close (s) to one of its flips
 PANEL_EVERY_FRAMES = 6         # the inspector's text is laid out again at most this often
 TRAIL_SPAN = 1.0               # seconds before and after now
@@ -39,15 +56,34 @@ class ModelUi:
         self.model = model
         self.flips = diagnostics.model_flips(model)          # one FlipTable per clip
         self.rows = timeline.clip_rows(model)
-        self.tree = inspector.VisibleTree(model.skeleton)
+        self.tree = inspector.visible_tree(model.skeleton)
         self.trails = trail.TrailSampler(model, library)
+
+
+@dataclass(frozen=True)
+class UiContext:
+    """What the UI may see and do of the viewer (the viewer builds it).
+
+    ``playback()``: the first character's playback (the one the timeline
+    shows), None before a model is installed; ``model()``: the model shown,
+    or None; ``overlays`` and ``camera``: the view's components;
+    ``store``: the pose store (its ``crossfade`` and ``in_place``);
+    ``play_clip(clip)``: every character plays ``clip`` from its start.
+    """
+
+    playback: Callable[[], Playback | None]
+    model: Callable[[], Model | None]
+    overlays: Overlays
+    camera: Camera
+    store: PoseStore
+    play_clip: Callable[[int], None]
 
 
 class ViewerUi:
     """State of the timeline, clip list, selection, inspector and trail."""
 
-    def __init__(self, viewer):
-        self.viewer = viewer
+    def __init__(self, context: UiContext):
+        self.context = context
         self.data: ModelUi | None = None
         self.layout: timeline.TimelineLayout | None = None
         self.list_layout: timeline.ClipListLayout | None = None
@@ -66,7 +102,7 @@ class ViewerUi:
     def install(self, data: ModelUi) -> None:
         """A new model: its UI data; the selection starts again at the first joint."""
         self.data = data
-        self.viewer.overlays.selected = 0
+        self.context.overlays.selected = 0
         self.user_selected = self.inspector_shown = False
         self.clip_list = timeline.ClipListState(len(data.model.clips))
         self.scrub.cancel()
@@ -85,15 +121,16 @@ class ViewerUi:
             self._ticks_for = None
 
     # --- what is shown
-    def playback(self):
-        return self.viewer.playback()
+    def playback(self) -> Playback | None:
+        return self.context.playback()
 
     def selected_joint(self) -> int:
         """Skeleton index of the selected joint (a visible one), -1 without joints."""
-        visible = self.viewer.model.skeleton.visible_indices() if self.viewer.model else []
+        model = self.context.model()
+        visible = model.skeleton.visible_indices() if model else []
         if len(visible) == 0:
             return -1
-        return int(visible[self.viewer.overlays.selected % len(visible)])
+        return int(visible[self.context.overlays.selected % len(visible)])
 
     def selected_world(self, row: int = 0) -> np.ndarray | None:
         """World position of the selected joint of character ``row``."""
@@ -126,19 +163,20 @@ class ViewerUi:
             self.choose_clip(picked)
         if consumed:
             return True
-        if key == "TAB":
+        action = ACTIONS.get(key)
+        if action == "clip.list":
             self.clip_list.toggle(0 if playback.rest else playback.clip, visible)
         elif key in NAVIGATION:
-            overlays = self.viewer.overlays
+            overlays = self.context.overlays
             overlays.selected = inspector.navigate_selected(
-                self.viewer.model.skeleton, overlays.selected, NAVIGATION[key], self.data.tree)
+                self.context.model().skeleton, overlays.selected, NAVIGATION[key], self.data.tree)
             self.user_selected = True
-        elif key == "I":
+        elif action == "ui.inspector":
             self.inspector_shown = not self.inspector_shown
-        elif key == "T":
+        elif action == "ui.trail":
             self.trail_shown = not self.trail_shown
-        elif key == "O":
-            store = self.viewer.world.store
+        elif action == "clip.crossfade":
+            store = self.context.store
             later = [c for c in CROSSFADES if c > store.crossfade + 1e-9]
             store.crossfade = later[0] if later else CROSSFADES[0]
         else:
@@ -147,12 +185,7 @@ class ViewerUi:
 
     def choose_clip(self, clip: int) -> None:
         """Every character plays ``clip`` from its start (crossfaded)."""
-        from components.character.playback import Playback
-        import esper
-        self.viewer.world.activate()
-        for _, playback in esper.get_component(Playback):
-            playback.clip = clip
-            playback.seconds = 0.0
+        self.context.play_clip(clip)
 
     def press(self, x: float, y: float) -> bool:
         """A left press: True when the timeline or the clip list takes it."""
@@ -196,19 +229,19 @@ class ViewerUi:
         """A left click in the view: select the joint of the first character
         under it (the inspector, trail and timeline show the first character).
         True when one was picked."""
-        viewer, group = self.viewer, self._group()
+        context, group = self.context, self._group()
         if group is None or self.layout is None or group.count == 0:
             return False
-        camera = viewer.camera
+        camera = context.camera
         aspect = self.layout.width / max(self.layout.height, 1)
         view_proj = camera_math.projection_matrix(camera, aspect) @ camera_math.view_matrix(camera)
-        visible = viewer.model.skeleton.visible_indices()
+        visible = context.model().skeleton.visible_indices()
         positions = group.world[0, :, :3, 3]
         joint = picking.pick_joint(view_proj, positions, visible, x, y, self.layout.width,
                                    self.layout.height)
         if joint is None:
             return False
-        viewer.overlays.selected = int(np.flatnonzero(visible == joint)[0])
+        context.overlays.selected = int(np.flatnonzero(visible == joint)[0])
         self.user_selected = True
         self.inspector_shown = True
         return True
@@ -220,7 +253,7 @@ class ViewerUi:
         group = self._group()
         if group is None or group.count == 0:
             return None, None
-        camera = self.viewer.camera
+        camera = self.context.camera
         centre = None
         if camera.bounds_low is not None:
             centre = (np.asarray(camera.bounds_low) + np.asarray(camera.bounds_high)) / 2
@@ -250,9 +283,10 @@ class ViewerUi:
                 if joint >= 0 else np.zeros(0, np.int64)
             self._all_flips = timeline.flip_pixels(self.layout, data.flips[clip], playback.duration) \
                 if real else None
+            skeleton = data.model.skeleton
             self._joint_flips = timeline.flip_pixels(
                 self.layout, data.flips[clip], playback.duration,
-                timeline.folded_joints(data.model.skeleton, joint)) if real and joint >= 0 else None
+                topology.folded_joints(skeleton.parents, skeleton.hidden, joint)) if real and joint >= 0 else None
             self._ticks_for = key
         return (self.layout, playback.seconds, playback.duration, name, label, self._ticks,
                 self._all_flips, self._joint_flips, self.scrub.active)
@@ -282,7 +316,7 @@ class ViewerUi:
                                                    group.placement[playback.slot.row],
                                                    span=TRAIL_SPAN, samples=TRAIL_SAMPLES,
                                                    loop=playback.loop)
-        if self.viewer.world.store.in_place:
+        if self.context.store.in_place:
             points = self._in_place(points, playback)
         return points, alpha
 

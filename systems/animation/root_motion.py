@@ -12,7 +12,7 @@ from game.anim import root_motion
 from game.anim.pose_store import PoseStore
 from systems import stages
 
-KEY = "Y"
+from game.ui.bindings import IN_PLACE_KEY as KEY   # "playback.in_place" of the binding table
 
 
 class RootMotionSystem(esper.Processor):

@@ -1,5 +1,8 @@
 """Camera control system: drive every camera from its entity's input.
 
+The keys named here are those of the binding table (game/ui/bindings.py:
+``camera.*``, ``fly.*``, ``orbit.*``), which this module reads them from.
+
 For each entity with both a ``Camera`` and an ``InputState``, first the
 step's presses in order: "C" cycles the mode fly -> orbit -> follow -> fly
 without moving the view (see game/ui/camera_math.py), "R" resets the current
@@ -61,24 +64,25 @@ import numpy as np
 
 from components.view.camera import Camera
 from components.view.input_state import InputState
-from game.ui import camera_math
+from game.ui import bindings, camera_math
 from systems import stages
 
-MODE_KEY = "C"
-ORBIT_KEYS = {         # key -> (yaw, pitch) weights: the eye moves left / right / up / down
-    "A": (-1.0, 0.0), "D": (1.0, 0.0), "Q": (0.0, -1.0), "E": (0.0, 1.0),
-}
-ZOOM_KEYS = {"W": -1.0, "S": 1.0}       # key -> sign of log(distance) change
+# the keys, from the binding table (game/ui/bindings.py)
+MODE_KEY = bindings.key_for("camera.mode")
+ORBIT_KEYS = bindings.key_map({     # key -> (yaw, pitch) weights: the eye moves left / right / up / down
+    "orbit.left": (-1.0, 0.0), "orbit.right": (1.0, 0.0), "orbit.up": (0.0, -1.0), "orbit.down": (0.0, 1.0),
+})
+ZOOM_KEYS = bindings.key_map({"orbit.zoom_in": -1.0, "orbit.zoom_out": 1.0})   # key -> sign of log(distance) change
 DEFAULT_VIEWPORT_HEIGHT = 720.0         # pixels, until set_viewport is called
 
-MOVE_KEYS = {          # key -> (forward, right, up) weights
-    "W": (1.0, 0.0, 0.0), "S": (-1.0, 0.0, 0.0),
-    "D": (0.0, 1.0, 0.0), "A": (0.0, -1.0, 0.0),
-    "Q": (0.0, 0.0, 1.0), "E": (0.0, 0.0, -1.0),
-}
-FAST_KEY = "SHIFT"
-RESET_KEY = "R"
-FRAME_KEY = "F"
+MOVE_KEYS = bindings.key_map({      # key -> (forward, right, up) weights
+    "fly.forward": (1.0, 0.0, 0.0), "fly.back": (-1.0, 0.0, 0.0),
+    "fly.right": (0.0, 1.0, 0.0), "fly.left": (0.0, -1.0, 0.0),
+    "fly.up": (0.0, 0.0, 1.0), "fly.down": (0.0, 0.0, -1.0),
+})
+FAST_KEY = bindings.key_for("camera.fast")
+RESET_KEY = bindings.key_for("camera.reset")
+FRAME_KEY = bindings.key_for("camera.frame")
 
 
 def safe_dt(dt) -> float:

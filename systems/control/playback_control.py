@@ -3,7 +3,9 @@
 Reads the key presses of an :class:`~components.view.input_state.InputState`
 (``pressed``, in order; the input is not cleared here, the app calls
 ``end_step``) and applies each one to every character that has a
-:class:`~components.character.playback.Playback` component:
+:class:`~components.character.playback.Playback` component.  The keys are
+those of the binding table (game/ui/bindings.py: ``playback.*``,
+``clip.previous`` / ``clip.next``), which this module reads them from:
 
 ``SPACE``
     toggle playing / paused.
@@ -46,17 +48,24 @@ and sampling.
 """
 from __future__ import annotations
 
-import math
-
 import esper
 
 from components.view.input_state import InputState
 from components.character.playback import Playback
-from game.anim.clock import frame_number, step_frame
+from game.anim.clock import step_frame
+from game.ui import bindings
 from systems import stages
 
 SPEED_STEP = 0.25
 SPEED_LIMIT = 8.0
+
+FRAME_STEPS = {"playback.frame_back": -1, "playback.frame_forward": 1}      # action -> frames
+SPEED_STEPS = {"playback.faster": SPEED_STEP, "playback.slower": -SPEED_STEP}
+CLIP_STEPS = {"clip.previous": -1, "clip.next": 1}
+# key -> action, for every action this system applies (keys from game/ui/bindings.py)
+ACTIONS = bindings.actions_by_key(("playback.pause", *FRAME_STEPS, *SPEED_STEPS, "playback.start",
+                                   "playback.end", *CLIP_STEPS, "playback.loop", "playback.rest"))
+
 
 def step_speed(speed: float, delta: float) -> float:
     """``speed + delta`` kept a multiple of 0.25 and within [-8, 8]."""
@@ -93,27 +102,26 @@ class PlaybackControlSystem(esper.Processor):
 
     def apply(self, entity: int, playback: Playback, key: str) -> None:
         """Apply one key to one character."""
-        if key == "SPACE":
+        action = ACTIONS.get(key)
+        if action == "playback.pause":
             playback.playing = not playback.playing
-        elif key in ("LEFT", "RIGHT"):
+        elif action in FRAME_STEPS:
             if not playback.playing:
                 clip = playback.clip
                 frame = float(playback.slot.group.library.frame_seconds[clip])
                 playback.seconds = step_frame(playback.seconds, frame, playback.duration,
-                                              playback.loop, 1 if key == "RIGHT" else -1)
-        elif key in ("UP", "PLUS"):
-            playback.speed = step_speed(playback.speed, SPEED_STEP)
-        elif key in ("DOWN", "MINUS"):
-            playback.speed = step_speed(playback.speed, -SPEED_STEP)
-        elif key == "HOME":
+                                              playback.loop, FRAME_STEPS[action])
+        elif action in SPEED_STEPS:
+            playback.speed = step_speed(playback.speed, SPEED_STEPS[action])
+        elif action == "playback.start":
             playback.seconds = 0.0
-        elif key == "END":
+        elif action == "playback.end":
             playback.seconds = playback.duration
-        elif key in ("BRACKETLEFT", "BRACKETRIGHT"):
-            self._switch_clip(entity, playback, 1 if key == "BRACKETRIGHT" else -1)
-        elif key == "L":
+        elif action in CLIP_STEPS:
+            self._switch_clip(entity, playback, CLIP_STEPS[action])
+        elif action == "playback.loop":
             playback.loop = not playback.loop
-        elif key == "P":
+        elif action == "playback.rest":
             self._toggle_rest(entity, playback)
 
     def _switch_clip(self, entity: int, playback: Playback, direction: int) -> None:
@@ -145,4 +153,14 @@ class PlaybackControlSystem(esper.Processor):
             return
         esper.add_component(entity, RestMemory(playback.clip, playback.seconds))
         playback.clip = count
+        playback.seconds = 0.0
+
+
+def play_clip(clip: int, world: str | None = None) -> None:
+    """Every character (of esper world ``world``, else the current one) plays
+    ``clip`` from its start (the clip list's pick; the animation crossfades)."""
+    if world is not None:
+        esper.switch_world(world)
+    for _, playback in esper.get_component(Playback):
+        playback.clip = clip
         playback.seconds = 0.0

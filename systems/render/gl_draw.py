@@ -1,5 +1,6 @@
-"""Small OpenGL drawing helpers over pyglet's GL bindings (imports GL: only
-the window and the offscreen renderer import this module).
+"""Small OpenGL drawing helpers over pyglet's GL bindings: the only module
+of systems/render that calls GL itself (imports GL: only the window and the
+offscreen renderer import the render modules).
 
 * :class:`LineBuffer`: coloured segments (one dynamic buffer, one draw call).
 * :class:`CubeInstances`: a unit cube drawn once per instance with
@@ -10,7 +11,8 @@ the window and the offscreen renderer import this module).
   ``assets/shaders`` and one pass's use of one (``view_proj``, light).
 * :func:`load_texture`, :func:`bind_texture`: diffuse images.
 * :func:`begin_frame`, :func:`depth_tested`, :func:`clear_depth`,
-  :func:`blended`, :func:`wireframe`: the GL state the passes switch.
+  :func:`depth_test_suspended`, :func:`blended`, :func:`set_blending`,
+  :func:`wireframe`: the GL state the passes switch.
 
 Positions are world space; ``view_proj`` maps them to clip space.
 """
@@ -26,6 +28,7 @@ from pyglet import gl
 from pyglet.graphics.shader import Shader, ShaderProgram
 
 SHADERS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "assets", "shaders")
+TRIANGLES = gl.GL_TRIANGLES     # the primitive of pyglet vertex lists of triangles (ui_draw)
 # world space, unit length: towards the light of the shaded programs (cubes, skinned)
 LIGHT = np.array([0.4, 0.8, 0.45]) / np.linalg.norm([0.4, 0.8, 0.45])
 
@@ -101,14 +104,34 @@ def clear_depth() -> None:
 
 
 @contextlib.contextmanager
-def blended():
-    """Alpha blending (source alpha over what is drawn)."""
-    gl.glEnable(gl.GL_BLEND)
-    gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+def depth_test_suspended():
+    """Depth testing off (2D drawing on top); as it was afterwards."""
+    depth = gl.glIsEnabled(gl.GL_DEPTH_TEST)
+    gl.glDisable(gl.GL_DEPTH_TEST)
     try:
         yield
     finally:
+        if depth:
+            gl.glEnable(gl.GL_DEPTH_TEST)
+
+
+def set_blending(on: bool) -> None:
+    """Alpha blending (source alpha over what is drawn) on, or off."""
+    if on:
+        gl.glEnable(gl.GL_BLEND)
+        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+    else:
         gl.glDisable(gl.GL_BLEND)
+
+
+@contextlib.contextmanager
+def blended():
+    """Alpha blending inside (:func:`set_blending`), off afterwards."""
+    set_blending(True)
+    try:
+        yield
+    finally:
+        set_blending(False)
 
 
 @contextlib.contextmanager

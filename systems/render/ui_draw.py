@@ -6,7 +6,7 @@ layouts of :mod:`game.ui.timeline`).  Shapes and text live in pyglet
 changes (layout size, clip, ticks, flip marks, list rows); per frame only
 the playhead moves and changed text lines are re-laid out.
 
-Projection: pyglet's window projection (the one ``systems/render/render.py``'s HUD
+Projection: pyglet's window projection (the one ``systems/render/text.py``'s HUD
 labels use), an orthographic map of window coordinates.  When a ``window``
 is given, each draw call sets it to ``width`` x ``height`` framebuffer
 pixels and restores it afterwards, so a HiDPI window (framebuffer twice the
@@ -22,10 +22,10 @@ import contextlib
 
 import numpy as np
 import pyglet
-from pyglet import gl
 from pyglet.math import Mat4
 
 from game.ui.timeline import ClipListLayout, ClipListState, ClipRow, TimelineLayout
+from systems.render import gl_draw
 
 FONT = "monospace"
 FONT_SIZE = 10
@@ -57,11 +57,10 @@ class _BlendGroup(pyglet.graphics.Group):
 
     def set_state(self) -> None:
         self.program.bind()
-        gl.glEnable(gl.GL_BLEND)
-        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+        gl_draw.set_blending(True)
 
     def unset_state(self) -> None:
-        gl.glDisable(gl.GL_BLEND)
+        gl_draw.set_blending(False)
         self.program.unbind()
 
 
@@ -112,8 +111,8 @@ class _Layer:
 class UiDraw:
     """Draws the timeline, inspector and clip list; keeps their GL objects.
 
-    Call the ``draw_*`` methods after the 3D pass (every frame, in any
-    order); :meth:`delete` frees the GL objects.
+    Call :meth:`draw_viewer_ui` (or the ``draw_*`` methods, in any order)
+    after the 3D pass, every frame; :meth:`delete` frees the GL objects.
     """
 
     def __init__(self, window=None):
@@ -133,23 +132,36 @@ class UiDraw:
         self.lines: list[pyglet.text.Label] = []
         self.inspector_rect = None          # (x, y, width, height) pixels of the last panel
 
+    def draw_viewer_ui(self, ui, width: int, height: int) -> None:
+        """What ``ui`` (a :class:`game.ui.viewer_ui.ViewerUi`) shows over a
+        ``width`` x ``height`` framebuffer: the timeline (always), the
+        inspector panel (I, or after picking), the clip list (Tab)."""
+        state = ui.timeline_state()
+        if state is not None:
+            self.draw_timeline(*state)
+        if ui.inspector_shown:
+            self.draw_inspector(ui.panel_lines(), width, height)
+        playback = ui.playback()
+        if ui.clip_list.is_open and playback is not None:
+            self.draw_clip_list(ui.list_layout, ui.data.rows, ui.clip_list, playback.clip, width, height)
+
     # --- GL state
 
     @contextlib.contextmanager
     def _pixels(self, width: int, height: int):
-        depth = gl.glIsEnabled(gl.GL_DEPTH_TEST)
-        gl.glDisable(gl.GL_DEPTH_TEST)
-        saved = None
-        if self.window is not None:
-            saved = self.window.projection
-            self.window.projection = Mat4.orthogonal_projection(0, max(width, 1), 0, max(height, 1), -8192, 8192)
-        try:
-            yield
-        finally:
-            if saved is not None:
-                self.window.projection = saved
-            if depth:
-                gl.glEnable(gl.GL_DEPTH_TEST)
+        """Depth testing off and (with a window) its projection set to
+        ``width`` x ``height`` framebuffer pixels; both restored afterwards."""
+        with gl_draw.depth_test_suspended():
+            saved = None
+            if self.window is not None:
+                saved = self.window.projection
+                self.window.projection = Mat4.orthogonal_projection(0, max(width, 1), 0, max(height, 1),
+                                                                    -8192, 8192)
+            try:
+                yield
+            finally:
+                if saved is not None:
+                    self.window.projection = saved
 
     def _rects(self, batch, items, rects, color, layer: int) -> None:
         """One vertex list of opaque or translucent rectangles ``(n, 4)``."""
@@ -158,7 +170,7 @@ class UiDraw:
             return
         count = 6 * len(rects)
         items.append(self.program.vertex_list(
-            count, gl.GL_TRIANGLES, batch, self.groups[layer],
+            count, gl_draw.TRIANGLES, batch, self.groups[layer],
             position=("f", rect_triangles(rects)), colors=("Bn", tuple(color) * count),
             translation=("f", (0.0, 0.0) * count), rotation=("f", (0.0,) * count)))
 

@@ -1,0 +1,141 @@
+"""The text pass (2D, framebuffer pixels, origin bottom-left): joint-name
+labels at their joints, the HUD (top left), the status line (centre:
+loading, errors) and the help overlay (centre, two columns of key bindings).
+
+Drawn with pyglet labels in the window's projection (window coordinates =
+framebuffer pixels offscreen and without HiDPI).  Labels are laid out again
+only when their text changes, the HUD at most every ``HUD_EVERY_FRAMES``.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyglet
+
+from game.ui.help import HELP
+from components.view.overlays import Overlays
+from game.ui import camera_math
+from systems.render.per_group import PerGroup
+
+HUD_EVERY_FRAMES = 8     # the HUD's text is laid out again this often (~7 Hz at 60 FPS)
+MAX_LABELS = 300         # joint-name labels at most (the first character's first joints)
+MARGIN = 10              # pixels from the window's edges to the HUD
+LABEL_OFFSET = 4         # pixels right of and above its joint, a label's origin
+
+
+class Hud:
+    """The HUD's lines at the top left, re-laid out sparingly (pyglet: ~2 ms a time)."""
+
+    def __init__(self):
+        self.label = pyglet.text.Label("", x=MARGIN, y=MARGIN, anchor_y="top", multiline=True, width=900,
+                                       font_name="monospace", font_size=10, color=(235, 235, 235, 255))
+        self._frames = 0
+
+    def set(self, text: str) -> None:
+        """Lay the HUD out again at most every HUD_EVERY_FRAMES frames (its
+        numbers change every frame; the timeline shows the exact time), at
+        once when its number of lines changes."""
+        self._frames += 1
+        old = self.label.text
+        if text == old:
+            return
+        if old.count("\n") != text.count("\n") or self._frames >= HUD_EVERY_FRAMES:
+            self.label.text = text
+            self._frames = 0
+
+    def draw(self, text: str, height: int) -> None:
+        """``text`` below the top-left corner of a ``height``-pixel framebuffer."""
+        self.set(text)
+        self.label.x, self.label.y = MARGIN, height - MARGIN
+        self.label.draw()
+
+
+class StatusLine:
+    """One line at the centre of the framebuffer (loading, errors)."""
+
+    def __init__(self):
+        self.label = pyglet.text.Label("", font_size=16, anchor_x="center", anchor_y="center",
+                                       color=(255, 235, 160, 255))
+
+    def draw(self, status: str, width: int, height: int) -> None:
+        if self.label.text != status:
+            self.label.text = status
+        self.label.x, self.label.y = width // 2, height // 2
+        self.label.draw()
+
+
+class HelpOverlay:
+    """Every key binding (``HELP``: (keys, what)) in two columns on a dark box."""
+
+    def __init__(self):
+        half = (len(HELP) + 1) // 2                  # two columns: fits a 720-pixel window
+        self.columns = [pyglet.text.Label("\n".join(f"{keys:<20} {what}" for keys, what in column),
+                                          anchor_x="left", anchor_y="top", multiline=True, width=630,
+                                          font_name="monospace", font_size=9, color=(255, 255, 255, 255))
+                        for column in (HELP[:half], HELP[half:])]
+        self.box = pyglet.shapes.Rectangle(0, 0, 1260, 17 * half + 26, color=(0, 0, 0, 225))
+
+    def draw(self, width: int, height: int) -> None:
+        """Centred in a ``width`` x ``height`` framebuffer (pixels)."""
+        box = self.box
+        box.x, box.y = width // 2 - box.width // 2, height // 2 - box.height // 2
+        box.draw()
+        for k, column in enumerate(self.columns):
+            column.x, column.y = box.x + 12 + k * (box.width // 2), box.y + box.height - 12
+            column.draw()
+
+
+class JointLabels:
+    """The first character's joint names next to their joints (one batch)."""
+
+    def __init__(self):
+        self.batch = pyglet.graphics.Batch()
+        self.labels: list[pyglet.text.Label] = []
+
+    def draw(self, group, look, view_proj: np.ndarray, width: int, height: int) -> None:
+        """``group``'s first character, named by ``look`` (its SkeletonLook),
+        projected by ``view_proj`` (world -> clip) into ``width`` x ``height``
+        pixels; labels of joints outside the depth range are hidden."""
+        names = look.names[:MAX_LABELS]
+        while len(self.labels) < len(names):
+            self.labels.append(pyglet.text.Label("", font_size=9, color=(255, 255, 210, 255),
+                                                 batch=self.batch))
+        centers = group.world[0, look.visible[:len(names)], :3, 3]
+        x, y, depth = camera_math.project(view_proj, centers, width, height).T
+        for k, label in enumerate(self.labels):
+            shown = k < len(names) and bool(-1.0 <= depth[k] <= 1.0)
+            label.visible = bool(shown)
+            if shown:
+                label.text = names[k]
+                label.x, label.y = float(x[k]) + LABEL_OFFSET, float(y[k]) + LABEL_OFFSET
+        self.batch.draw()
+
+
+class TextPass:
+    """The labels (after the 3D pass) and the HUD, status line and help (on top)."""
+
+    def __init__(self):
+        self.labels = JointLabels()
+        self.hud = Hud()
+        self.status = StatusLine()
+        self.help = HelpOverlay()
+
+    def draw_labels(self, overlays: Overlays, groups, skeletons: PerGroup, view_proj: np.ndarray,
+                    width: int, height: int) -> None:
+        """Joint names (N) of the first group with characters in ``groups``;
+        ``skeletons``: the per-group skeleton looks."""
+        if not overlays.names:
+            return
+        group = next((g for g in groups if g.count), None)
+        if group is None:
+            return
+        self.labels.draw(group, skeletons.get(group), view_proj, width, height)
+
+    def draw(self, overlays: Overlays | None, width: int, height: int, hud_text: str, status: str) -> None:
+        """HUD (U), status line (when ``status``), help (H) over a ``width`` x
+        ``height`` framebuffer; without ``overlays`` (no camera) only the status."""
+        if overlays is not None and overlays.hud and hud_text:
+            self.hud.draw(hud_text, height)
+        if status:
+            self.status.draw(status, width, height)
+        if overlays is not None and overlays.help:
+            self.help.draw(width, height)
