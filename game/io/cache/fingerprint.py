@@ -27,7 +27,7 @@ APP_NAME = "skelview"       # in every salt, and the cache folder's name
 # own encoding.  (tests/test_model_cache.py checks the list is closed under
 # their imports.)
 SOURCES = (
-    "game.core.errors", "game.core.model", "game.core.vqs",
+    "game.core.errors", "game.core.model", "game.core.topology", "game.core.vqs",
     "game.anim.clip_library",
     "game.io.aligned_io", "game.io.assimp_abi",
     "game.io.scene.read", "game.io.scene.nodes", "game.io.scene.skeleton",
