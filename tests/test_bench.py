@@ -42,7 +42,7 @@ def test_naive_baseline_matches_the_systems():
 
 
 def test_crowd_json_command():
-    out = subprocess.run([sys.executable, "-m", "game.bench.runner", "crowd", "--characters", "3",
+    out = subprocess.run([sys.executable, "-m", "game.bench", "crowd", "--characters", "3",
                           "--frames", "2", "--json", BVH], capture_output=True, text=True,
                          cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr

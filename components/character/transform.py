@@ -10,14 +10,22 @@ from __future__ import annotations
 import numpy as np
 
 from game.core import vqs
-class Transform:
-    """Local VQS of joint ``joint`` of the character in ``slot``."""
+
+
+class _JointRow:
+    """Joint ``joint`` of the character in ``slot`` (a row of its group)."""
 
     __slots__ = ("slot", "joint")
 
     def __init__(self, slot, joint: int):
         self.slot = slot
         self.joint = joint
+
+
+class Transform(_JointRow):
+    """Local VQS of joint ``joint`` of the character in ``slot``."""
+
+    __slots__ = ()
 
     @property
     def translation(self) -> np.ndarray:
@@ -48,14 +56,10 @@ class Transform:
         return self.translation, self.rotation, self.scale
 
 
-class WorldTransform:
+class WorldTransform(_JointRow):
     """World transform of a joint (read-only; the hierarchy system writes it)."""
 
-    __slots__ = ("slot", "joint")
-
-    def __init__(self, slot, joint: int):
-        self.slot = slot
-        self.joint = joint
+    __slots__ = ()
 
     @property
     def matrix(self) -> np.ndarray:

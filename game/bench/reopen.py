@@ -2,14 +2,14 @@
 
 Prints its command, then medians over N fresh processes each, in ms:
 
-- libassimp's bare ``aiImportFile`` of the file (game.bench.runner's "bare" mode:
+- libassimp's bare ``aiImportFile`` of the file (game.bench.load's "bare" mode:
   the library already open, import + release only);
 - ``load_model`` with the cache off (``VIEWER_NO_CACHE=1``): the import path;
 - the first open through ``load_model`` into an empty temporary cache
   (import + storing the entry);
 - the second open, the cache warm (the entry the first open wrote).
 
-The three ``load_model`` figures use game.bench.runner's "worker" mode: the import
+The three ``load_model`` figures use game.bench.load's "worker" mode: the import
 worker started and ready (the viewer starts it at launch), the timer around
 ``load_model`` + the model's ClipLibrary, i.e. ready-to-play data.  Each
 first open gets its own empty cache folder; its second open reuses it.
@@ -24,7 +24,8 @@ import statistics
 import sys
 import tempfile
 
-from game.bench.runner import DEFAULT_FILE, _fresh_process_seconds
+from game.bench.files import DEFAULT_FILE
+from game.bench.load import _fresh_process_seconds
 
 
 @contextlib.contextmanager
@@ -32,18 +33,18 @@ def _environment(**values):
     """Set (a value) or unset (None) environment variables for the child processes."""
     saved = {name: os.environ.get(name) for name in values}
     try:
-        for name, value in values.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
+        _set_environment(values)
         yield
     finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
+        _set_environment(saved)
+
+
+def _set_environment(values: dict) -> None:
+    for name, value in values.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
 
 
 def _open_twice(path: str) -> tuple[float, float]:

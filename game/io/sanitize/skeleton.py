@@ -124,11 +124,16 @@ class _RestProblems:
                 bad_b=~np.isfinite(np.asarray(skeleton.root_base, dtype=np.float64)).all(axis=(1, 2)))
 
 
+def _replaced(values: np.ndarray, bad: np.ndarray, value) -> np.ndarray:
+    """A copy of ``values`` with the ``bad`` rows set to ``value``."""
+    values = values.copy()
+    values[bad] = value
+    return values
+
+
 def _repair_translation(skeleton: Skeleton, rest: _RestProblems, names: JointNames, notes: Notes):
     if rest.bad_t.any():
-        rest.t = rest.t.copy()
-        rest.t[rest.bad_t] = 0.0
-        skeleton.rest_translation = rest.t
+        skeleton.rest_translation = rest.t = _replaced(rest.t, rest.bad_t, 0.0)
         notes.add(f"{joint_list(names, np.flatnonzero(rest.bad_t))}: rest translation has NaN or "
                   "inf; set to zero")
 
@@ -152,9 +157,7 @@ def _repair_rotation(skeleton: Skeleton, rest: _RestProblems, names: JointNames,
 
 def _repair_scale(skeleton: Skeleton, rest: _RestProblems, names: JointNames, notes: Notes):
     if rest.bad_s.any():
-        rest.s = rest.s.copy()
-        rest.s[rest.bad_s] = 1.0
-        skeleton.rest_scale = rest.s
+        skeleton.rest_scale = rest.s = _replaced(rest.s, rest.bad_s, 1.0)
         notes.add(f"{joint_list(names, np.flatnonzero(rest.bad_s))}: rest scale is zero, NaN or "
                   "inf; set to 1")
 
