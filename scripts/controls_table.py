@@ -5,7 +5,7 @@
     .venv/bin/python scripts/controls_table.py --write    # replace the table in README.md
 
 ``--write`` replaces the first markdown table under "## Controls" (the
-prose around it stays); tests/test_bindings.py checks that README.md holds
+prose around it stays); tests/ui/test_help.py checks that README.md holds
 exactly this table.
 """
 from __future__ import annotations

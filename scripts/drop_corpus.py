@@ -24,12 +24,13 @@ ROOT = os.path.dirname(HERE)
 sys.path[:0] = [ROOT, HERE]
 
 import make_corpus  # noqa: E402
-import run_corpus   # noqa: E402
+import run_corpus  # noqa: E402
 
 
 def drop_all(paths: list[str], log=print) -> dict[str, list[str]]:
     """Drop each path on one offscreen viewer; return {outcome: [paths]}."""
     import numpy as np
+
     from game.app import screenshot
     window = screenshot.offscreen_window(320, 240)
     from game.app.viewer import Viewer

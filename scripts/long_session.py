@@ -45,7 +45,7 @@
 
 Prints the command, every figure and a final PASS/FAIL line with the
 thresholds; exits 1 on FAIL.  The soak and cycle functions never read the
-clock (tests/test_long_session.py runs bounded versions of them); only
+clock (tests/app/test_long_session.py runs bounded versions of them); only
 ``main`` times the phases.
 """
 from __future__ import annotations
@@ -184,8 +184,8 @@ class PlaybackResult:
 
 def playback_soak(path: str, minutes: float, pose_every: int = 60, progress=None) -> PlaybackResult:
     """``minutes`` of simulated playback at speed 1.0 in loop mode (see the module doc)."""
-    from game.app.viewer import STEP, Viewer
     from game.anim.clock import frame_number
+    from game.app.viewer import STEP, Viewer
     ticks = int(round(minutes * TICKS_PER_MINUTE))
     viewer = Viewer(path, synchronous=True)
     try:
@@ -264,8 +264,8 @@ class ReverseResult:
 
 def reverse_soak(path: str, minutes: float, pose_every: int = 60) -> ReverseResult:
     """Speed -1.25 through the keys, L/END/HOME on a schedule; range invariants every tick."""
-    from game.app.viewer import STEP, Viewer
     from game.anim.clock import frame_number
+    from game.app.viewer import STEP, Viewer
     ticks = int(round(minutes * TICKS_PER_MINUTE))
     viewer = Viewer(path, synchronous=True)
     try:
@@ -364,9 +364,9 @@ def measure(renderer_window=None) -> dict:
 
 def cycle_world(path: str) -> None:
     """Load through the worker, spawn in a new World, one step, despawn, close."""
-    from game.io.load import load_model
     from game.app.viewer import STEP
     from game.app.world import World
+    from game.io.load import load_model
     model = load_model(path)
     world = World()
     try:

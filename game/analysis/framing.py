@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from game.anim import posing
 from game.anim.clip_library import ClipLibrary
 from game.core.model import Model
-from game.anim import posing
 
 MIN_SIZE = 1e-3
 

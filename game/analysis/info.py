@@ -6,7 +6,6 @@ import numpy as np
 from game.analysis import diagnostics
 from game.core.model import KINDS, Model
 
-
 FIRST_TIMES = 5      # flip times listed per joint and kind
 NAME_WIDTH = 24      # joint-name column of the flip listing (longer names overflow it)
 

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from game.anim import posing
 from game.anim.clip_library import ClipLibrary
 from game.core.model import Model
-from game.anim import posing
 
 
 def sample_times(seconds: float, duration: float, span: float, samples: int, loop: bool):

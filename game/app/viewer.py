@@ -22,8 +22,8 @@ from components.view.camera import Camera
 from components.view.input_state import InputState
 from components.view.overlays import Overlays
 from game.anim import clock
-from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
 from game.anim.clip_library import ClipLibrary
+from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
 from game.app.frame_clock import FixedStepper
 from game.app.world import World
 from game.core.errors import ModelError

@@ -17,8 +17,8 @@ import pyglet
 
 from components.view.input_state import key_with_modifiers
 from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
-from game.core.errors import DisplayError
 from game.app.keymap import key_name
+from game.core.errors import DisplayError
 from game.ui import bindings
 
 WINDOW_SIZE = (1280, 720)

@@ -16,11 +16,12 @@ from components.character.joint import Joint, Parent
 from components.character.keyframes import Keyframes
 from components.character.playback import Character, Playback
 from components.character.transform import Transform, WorldTransform
-from game.core.model import Model
 from game.anim import posing
 from game.anim.pose_store import PoseStore
+from game.core.model import Model
 from systems import stages
 from systems.animation import animation, hierarchy
+
 _names = itertools.count()
 
 

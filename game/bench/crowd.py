@@ -21,6 +21,7 @@ import numpy as np
 
 from game.bench.files import ROOT
 
+
 def _timed_frames(step, frames: int) -> float:
     step()                                     # warm-up (compiles kernels on first run)
     samples = []
@@ -45,6 +46,7 @@ def _world_update(model, characters: int, reference: bool, frames: int) -> float
 
 def _naive_update(model, characters: int, frames: int) -> float:
     import esper
+
     from game.bench import naive as bench_naive
     name = f"naive-{time.monotonic_ns()}"
     esper.switch_world(name)

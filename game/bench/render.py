@@ -19,6 +19,7 @@ FRAME_BUDGET_MS = 1000.0 / 30.0
 def frame_times(path: str, characters: int, frames: int, size: tuple[int, int]) -> dict:
     """Median update, draw and whole-frame milliseconds for ``characters``."""
     from pyglet import gl
+
     from game.app.screenshot import offscreen_window
     window = offscreen_window(*size)
     from game.app.viewer import Viewer

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from game.core import topology
 from game.core.errors import ModelError
 
 FBX_HELPER_MARK = "_$AssimpFbx$_"
@@ -47,7 +48,6 @@ class Skeleton:
 
     def visible_parent(self, joint: int) -> int:
         """Nearest ancestor that is not a hidden helper, or -1."""
-        from game.core import topology
         return topology.visible_parent(self.parents, self.hidden, joint)
 
 

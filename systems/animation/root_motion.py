@@ -10,9 +10,8 @@ import numpy as np
 from components.view.input_state import InputState
 from game.anim import root_motion
 from game.anim.pose_store import PoseStore
+from game.ui.bindings import IN_PLACE_KEY as KEY  # "playback.in_place" of the binding table
 from systems import stages
-
-from game.ui.bindings import IN_PLACE_KEY as KEY   # "playback.in_place" of the binding table
 
 
 class RootMotionSystem(esper.Processor):

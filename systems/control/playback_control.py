@@ -50,8 +50,8 @@ from __future__ import annotations
 
 import esper
 
-from components.view.input_state import InputState
 from components.character.playback import Playback
+from components.view.input_state import InputState
 from game.anim.clock import step_frame
 from game.ui import bindings
 from systems import stages

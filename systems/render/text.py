@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pyglet
 
-from game.ui.help import HELP
 from components.view.overlays import Overlays
 from game.ui import camera_math
+from game.ui.help import HELP
 from systems.render.per_group import PerGroup
 
 HUD_EVERY_FRAMES = 8     # the HUD's text is laid out again this often (~7 Hz at 60 FPS)

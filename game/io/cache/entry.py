@@ -99,7 +99,7 @@ def _encode_library(library, arrays: codec.Arrays):
 def _write_atomically(entry: str, pieces: list) -> None:
     """Write ``pieces`` to a temporary file beside ``entry``, then rename it over ``entry``."""
     folder = os.path.dirname(entry)
-    import tempfile                                   # only when writing
+    import tempfile  # only when writing
     fd, temp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-", dir=folder)
     try:
         try:
@@ -117,5 +117,5 @@ def _write_atomically(entry: str, pieces: list) -> None:
 
 def _note(message: str, *args) -> None:
     """Log at INFO level (silent unless the application configures logging)."""
-    import logging                                    # only on this rare path
+    import logging  # only on this rare path
     logging.getLogger(__name__).info(message, *args)

@@ -174,5 +174,5 @@ def _remove(path: str) -> bool:
 def _note(message: str, *args) -> None:
     """Log at INFO level (silent unless the application configures logging):
     the cache never prints and never fails a load."""
-    import logging                                    # only on these rare paths
+    import logging  # only on these rare paths
     logging.getLogger(__name__).info(message, *args)

@@ -1,0 +1,196 @@
+"""The viewer without a window: frame order, loading off the main thread,
+fixed steps and input handling, the HUD text.  No GL is imported here."""
+import os
+import sys
+
+import pytest
+
+from game.app.viewer import STEP, Viewer
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
+
+
+@pytest.fixture
+def viewer():
+    v = Viewer(BOXING, synchronous=True)
+    yield v
+    v.close()
+
+
+def test_systems_run_in_a_fixed_order(viewer):
+    assert viewer.world.system_order() == [
+        "CameraControlSystem", "OverlayControlSystem", "PlaybackControlSystem",
+        "AnimationSystem", "HierarchySystem", "RootMotionSystem"]
+
+
+def test_the_viewer_logic_imports_no_gl():
+    import subprocess
+    code = ("import sys; sys.path.insert(0, %r); import game.app.viewer;"
+            "print([m for m in sys.modules if m.startswith('pyglet')])") % ROOT
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_loading_happens_in_the_background():
+    v = Viewer(BOXING)
+    try:
+        assert v.status.startswith("loading Boxing_Toes.bvh")
+        assert v.character is None
+        v._future.result(timeout=60)           # wait for the loading thread (no sleep)
+        v.tick(0.0)
+        assert v.character is not None and v.status == ""
+    finally:
+        v.close()
+
+
+def test_a_failed_load_is_shown_not_raised(tmp_path):
+    bad = tmp_path / "bad.bvh"
+    bad.write_text("HIERARCHY\nnonsense\n")
+    v = Viewer(str(bad))
+    try:
+        v._future.exception(timeout=60)
+        v.tick(0.0)
+        assert v.status.startswith("error: ") and "bad.bvh" in v.status
+        assert v.error
+    finally:
+        v.close()
+
+
+def test_frames_run_fixed_steps_and_clear_presses_once(viewer):
+    playback = viewer.playback()
+    start = playback.seconds
+    assert viewer.tick(1 / 60) == 2
+    assert playback.seconds == pytest.approx(start + 2 * STEP)
+    viewer.input.press("SPACE")
+    viewer.tick(1 / 60)                       # SPACE applied once, not once per step
+    assert not playback.playing
+    assert viewer.input.pressed == []
+    viewer.tick(1 / 600)                      # no step due: presses wait for the next step
+    viewer.input.press("SPACE")
+    assert viewer.tick(1 / 600) == 0
+    assert viewer.input.pressed == ["SPACE"]
+    viewer.tick(1 / 60)
+    assert playback.playing
+
+
+def test_a_long_frame_does_not_jump(viewer):
+    playback = viewer.playback()
+    start = playback.seconds
+    steps = viewer.tick(4.0)                  # a debugger pause
+    assert steps == viewer.stepper.max_steps
+    assert playback.seconds == pytest.approx(start + steps * STEP)
+
+
+def test_held_keys_move_the_camera_every_step(viewer):
+    before = viewer.camera.position.copy()
+    viewer.input.press("W")
+    viewer.tick(1 / 60)
+    viewer.tick(1 / 60)
+    moved = viewer.camera.position - before
+    assert moved @ moved > 0
+    viewer.input.release_all()                # focus lost
+    after = viewer.camera.position.copy()
+    viewer.tick(1 / 60)
+    assert (viewer.camera.position == after).all()
+
+
+def test_hud_text(viewer):
+    viewer.tick(1 / 60)
+    text = viewer.hud_text()
+    assert "clip [0] Motion" in text and "/ 30.680 s" in text
+    assert "frame " in text and "speed +1.00x" in text and "loop" in text and "playing" in text
+    assert "Animation" in text and "Hierarchy" in text
+    viewer.input.press("P")
+    viewer.tick(1 / 60)
+    assert "bind (rest) pose" in viewer.hud_text()
+
+
+def test_camera_starts_framing_the_clip(viewer):
+    import numpy as np
+
+    from game.ui import camera_math
+    low, high = viewer.camera.bounds_low, viewer.camera.bounds_high
+    corners = np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1])
+                        for z in (low[2], high[2])])
+    vp = camera_math.projection_matrix(viewer.camera, 16 / 9) @ camera_math.view_matrix(viewer.camera)
+    pixels = camera_math.project(vp, corners, 1600, 900)
+    assert np.all((pixels[:, 0] >= 0) & (pixels[:, 0] <= 1600) & (pixels[:, 1] >= 0) & (pixels[:, 1] <= 900))
+
+
+def test_dropping_a_bad_file_keeps_the_model_playing(viewer, tmp_path):
+    bad = tmp_path / "broken.fbx"
+    bad.write_bytes(b"\x00\x01 definitely not fbx" * 50)
+    before = viewer.character
+    viewer.input.dropped.append(str(bad))
+    viewer.tick(1 / 60)
+    assert viewer.status.startswith("loading broken.fbx")
+    viewer._future.exception(timeout=60)
+    seconds = viewer.playback().seconds
+    viewer.tick(1 / 60)
+    assert viewer.status.startswith("error: ") and "broken.fbx" in viewer.status
+    assert "still showing the previous model" in viewer.status
+    assert viewer.character == before
+    viewer.tick(1 / 60)
+    assert viewer.playback().seconds > seconds             # still playing
+    for _ in range(int(9 * 60)):
+        viewer.tick(1 / 60)
+    assert viewer.status == ""                              # the message goes away
+
+
+def test_dropping_a_good_file_replaces_the_model(viewer):
+    import esper
+
+    from components.character.joint import Joint
+    other = os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx")
+    viewer.input.dropped.append(other)
+    viewer.tick(1 / 60)
+    viewer._future.result(timeout=60)
+    viewer.tick(1 / 60)
+    assert viewer.model.source == "animation_with_skeleton.fbx" and viewer.path == other
+    viewer.world.activate()
+    assert len(esper.get_component(Joint)) == viewer.model.skeleton.count   # the old joints are gone
+    assert viewer.world.store.groups and len(viewer.world.store.groups) == 1
+
+
+def test_f5_reloads(viewer):
+    viewer.input.press("F5")
+    viewer.tick(1 / 60)
+    assert viewer.status.startswith("loading Boxing_Toes.bvh")
+    viewer._future.result(timeout=60)
+    viewer.tick(1 / 60)
+    assert viewer.status == "" and viewer.character is not None
+
+
+def test_crowd_grid_phases_and_keys():
+    import numpy as np
+
+    from game.app.world import World
+    v = Viewer(BOXING, synchronous=True, crowd=7)
+    try:
+        group = next(iter(v.world.store))
+        assert group.count == 7 and len(set(np.round(group.seconds, 6))) == 7
+        assert len(set(np.round(group.speed, 6))) > 1
+        v.tick(1 / 60)
+        # character k has exactly the pose one character has at its time and place
+        k = 5
+        single = World()
+        try:
+            single.spawn(v.model, seconds=float(group.seconds[k]), speed=0.0, placement=group.placement[k])
+            single.step(0.0)
+            alone = next(iter(single.store)).world[0]
+        finally:
+            single.close()
+        v.world.activate()
+        assert group.world.dtype == np.float32       # the viewer's poses: float32
+        assert np.allclose(group.world[k], alone, atol=1e-5 * np.abs(alone[:, :3, 3]).max())
+        v.input.press("PERIOD")
+        v.tick(1 / 60)
+        assert group.count == 17 and "characters 17" in v.hud_text()
+        for _ in range(3):
+            v.input.press("COMMA")
+        v.tick(1 / 60)
+        assert group.count == 1
+        assert np.all(np.isfinite(group.world[:group.count]))
+    finally:
+        v.close()
