@@ -212,16 +212,16 @@ class ViewerUi:
         return True
 
     def drag(self, x: float, y: float) -> None:
-        playback = self.playback()
-        if playback is not None and self.layout is not None:
-            seconds = self.scrub.drag(self.layout, x, playback.duration)
-            if seconds is not None:
-                playback.seconds = seconds
+        self._scrub_to(self.scrub.drag, x)
 
     def release(self, x: float, y: float) -> None:
+        self._scrub_to(self.scrub.release, x)
+
+    def _scrub_to(self, step, x: float) -> None:
+        """A drag or release of the scrub at framebuffer x: the first character goes there."""
         playback = self.playback()
         if playback is not None and self.layout is not None:
-            seconds = self.scrub.release(self.layout, x, playback.duration)
+            seconds = step(self.layout, x, playback.duration)
             if seconds is not None:
                 playback.seconds = seconds
 

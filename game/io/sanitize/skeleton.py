@@ -124,18 +124,22 @@ class _RestProblems:
                 bad_b=~np.isfinite(np.asarray(skeleton.root_base, dtype=np.float64)).all(axis=(1, 2)))
 
 
-def _replaced(values: np.ndarray, bad: np.ndarray, value) -> np.ndarray:
-    """A copy of ``values`` with the ``bad`` rows set to ``value``."""
-    values = values.copy()
+def _reset_rows(skeleton: Skeleton, rest: _RestProblems, names: JointNames, notes: Notes,
+                kind: str, value: float, problem: str) -> None:
+    """Set the bad rows of the rest ``kind`` ("t" translation or "s" scale) to
+    ``value``, on the repair's arrays and the skeleton, with one note."""
+    bad = getattr(rest, f"bad_{kind}")
+    if not bad.any():
+        return
+    values = getattr(rest, kind).copy()
     values[bad] = value
-    return values
+    setattr(rest, kind, values)
+    setattr(skeleton, {"t": "rest_translation", "s": "rest_scale"}[kind], values)
+    notes.add(f"{joint_list(names, np.flatnonzero(bad))}: {problem}")
 
 
 def _repair_translation(skeleton: Skeleton, rest: _RestProblems, names: JointNames, notes: Notes):
-    if rest.bad_t.any():
-        skeleton.rest_translation = rest.t = _replaced(rest.t, rest.bad_t, 0.0)
-        notes.add(f"{joint_list(names, np.flatnonzero(rest.bad_t))}: rest translation has NaN or "
-                  "inf; set to zero")
+    _reset_rows(skeleton, rest, names, notes, "t", 0.0, "rest translation has NaN or inf; set to zero")
 
 
 def _repair_rotation(skeleton: Skeleton, rest: _RestProblems, names: JointNames, notes: Notes):
@@ -156,10 +160,7 @@ def _repair_rotation(skeleton: Skeleton, rest: _RestProblems, names: JointNames,
 
 
 def _repair_scale(skeleton: Skeleton, rest: _RestProblems, names: JointNames, notes: Notes):
-    if rest.bad_s.any():
-        skeleton.rest_scale = rest.s = _replaced(rest.s, rest.bad_s, 1.0)
-        notes.add(f"{joint_list(names, np.flatnonzero(rest.bad_s))}: rest scale is zero, NaN or "
-                  "inf; set to 1")
+    _reset_rows(skeleton, rest, names, notes, "s", 1.0, "rest scale is zero, NaN or inf; set to 1")
 
 
 def _rebuild_matrices(skeleton: Skeleton, rest: _RestProblems, names: JointNames, notes: Notes):
