@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from game.analysis import diagnostics
+from game.core import topology
 from game.core.model import KINDS, Model
 
 FIRST_TIMES = 5      # flip times listed per joint and kind
@@ -20,14 +21,6 @@ def describe(model: Model) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _children(model: Model) -> dict[int, list[int]]:
-    skeleton = model.skeleton
-    children: dict[int, list[int]] = {}
-    for j in skeleton.visible_indices():
-        children.setdefault(skeleton.visible_parent(int(j)), []).append(int(j))
-    return children
-
-
 def _joint_lines(model: Model) -> list[str]:
     skeleton = model.skeleton
     visible = skeleton.visible_indices()
@@ -36,7 +29,7 @@ def _joint_lines(model: Model) -> list[str]:
     head = f"joints: {len(visible)} ({ends} end sites"
     head += f", {hidden} hidden FBX helper nodes folded into their joints)" if hidden else ")"
     lines = [head]
-    children = _children(model)
+    children = topology.VisibleTree(skeleton.parents, skeleton.hidden).children
     stack = [(j, 1) for j in reversed(children.get(-1, []))]
     while stack:
         joint, depth = stack.pop()

@@ -35,6 +35,14 @@ class Levels:
             self.steps.append((joints, parents[joints]))
 
 
+def has_children(parents: np.ndarray) -> np.ndarray:
+    """(J,) bool: whether each joint is some joint's parent (False: a leaf)."""
+    parents = np.asarray(parents, np.int64)
+    found = np.zeros(len(parents), bool)
+    found[parents[parents >= 0]] = True
+    return found
+
+
 def visible_parent(parents: np.ndarray, hidden: np.ndarray, joint: int) -> int:
     """Nearest ancestor of ``joint`` that is not hidden, or -1."""
     parent = int(parents[joint])

@@ -135,12 +135,13 @@ class ViewerUi:
     def selected_world(self, row: int = 0) -> np.ndarray | None:
         """World position of the selected joint of character ``row``."""
         joint = self.selected_joint()
-        group = self._group()
+        group = self.group()
         if joint < 0 or group is None or row >= group.count:
             return None
         return np.asarray(group.world[row, joint, :3, 3], np.float64)
 
-    def _group(self):
+    def group(self):
+        """The pose-store group of the first character (None before a model is shown)."""
         playback = self.playback()
         return None if playback is None else playback.slot.group
 
@@ -229,7 +230,7 @@ class ViewerUi:
         """A left click in the view: select the joint of the first character
         under it (the inspector, trail and timeline show the first character).
         True when one was picked."""
-        context, group = self.context, self._group()
+        context, group = self.context, self.group()
         if group is None or self.layout is None or group.count == 0:
             return False
         camera = context.camera
@@ -250,7 +251,7 @@ class ViewerUi:
     def camera_points(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(focus, follow): the selected joint once the user chose one, else the
         model's centre; follow: the selected joint or the motion root."""
-        group = self._group()
+        group = self.group()
         if group is None or group.count == 0:
             return None, None
         camera = self.context.camera
@@ -295,7 +296,7 @@ class ViewerUi:
         """The inspector's lines (refreshed every PANEL_EVERY_FRAMES frames,
         and at once when the joint or clip changes)."""
         self._frames += 1
-        group, joint = self._group(), self.selected_joint()
+        group, joint = self.group(), self.selected_joint()
         if group is None or joint < 0 or self.data is None:
             return []
         lines, key, frame = self._panel

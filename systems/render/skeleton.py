@@ -18,6 +18,7 @@ import numpy as np
 from components.view.camera import Camera
 from components.view.overlays import Overlays
 from game.anim.pose_store import CharacterGroup
+from game.core import topology
 from game.core.model import Skeleton
 from systems.render import gl_draw
 from systems.render.per_group import PerGroup
@@ -35,19 +36,18 @@ class SkeletonLook:
     """Per-model drawing data: visible joints, bone pairs, colours, sizes."""
 
     def __init__(self, skeleton: Skeleton):
-        self.visible = skeleton.visible_indices()
-        position = {int(j): k for k, j in enumerate(self.visible)}
-        pairs = [(k, position[p]) for k, j in enumerate(self.visible)
-                 if (p := skeleton.visible_parent(int(j))) >= 0]
+        tree = topology.VisibleTree(skeleton.parents, skeleton.hidden)
+        self.visible = tree.visible
+        position = tree.position                     # skeleton index -> index among the visible
+        pairs = [(position[j], position[p]) for j, p in tree.parent.items() if p >= 0]
         self.child = np.array([c for c, _ in pairs], dtype=np.int64)
         self.parent = np.array([p for _, p in pairs], dtype=np.int64)
         colors = np.tile(JOINT_COLOR, (len(self.visible), 1))
         colors[skeleton.end_site[self.visible]] = END_COLOR
-        roots = [k for k, j in enumerate(self.visible) if skeleton.visible_parent(int(j)) < 0]
-        colors[roots] = ROOT_COLOR
+        colors[[position[j] for j in tree.children.get(-1, [])]] = ROOT_COLOR
         self.colors = colors
         self.names = [skeleton.names[j] for j in self.visible]
-        self.position = position                     # skeleton index -> index among the visible
+        self.position = position
         self.cube_size = None
 
     @classmethod
@@ -95,7 +95,7 @@ def _colors(group: CharacterGroup, look: SkeletonLook, overlays: Overlays, ui) -
     if selecting and len(look.visible):             # the selected joint
         tinted[overlays.selected % len(look.visible)] = SELECTED_COLOR
     tiled = np.tile(tinted, (group.count, 1))
-    if ui is not None and group is ui._group():      # the first character's flipping joints
+    if ui is not None and group is ui.group():      # the first character's flipping joints
         flipping = [look.position[j] for j in ui.flipping_joints() if j in look.position]
         tiled[flipping] = FLIP_COLOR
     return tiled

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from game.core import vqs
+from game.core import topology, vqs
 from game.core.model import FBX_HELPER_MARK, Skeleton
 from game.io.scene.nodes import Nodes
 
@@ -30,16 +30,12 @@ def build_skeleton(nodes: Nodes, joint_nodes: list[int], world: np.ndarray, warn
     for j in np.flatnonzero(nonuniform):
         warnings.append(f"joint '{names[j]}': rest transform has non-uniform scale or shear; "
                         "shown as the closest uniform-scale VQS")
-    has_child = np.zeros(len(names), bool)
-    for p in parents:
-        if p >= 0:
-            has_child[p] = True
     skeleton = Skeleton(
         names=names, parents=np.array(parents, dtype=np.int32),
         rest_translation=t, rest_rotation=q, rest_scale=s, rest_matrix=rest,
         root_base=np.array(bases).reshape(-1, 4, 4),
         hidden=np.array([FBX_HELPER_MARK in nm for nm in names], dtype=bool),
-        end_site=~has_child, rest_nonuniform=np.asarray(nonuniform, dtype=bool))
+        end_site=~topology.has_children(np.array(parents, dtype=np.int64)), rest_nonuniform=np.asarray(nonuniform, dtype=bool))
     return skeleton, node_to_joint
 
 
