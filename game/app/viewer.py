@@ -2,10 +2,11 @@
 loading, fixed steps and the HUD text.  The window (game/app/window.py) and the
 offscreen screenshot (game/app/screenshot.py) both drive one of these.
 
-Per frame: ``tick(elapsed)`` runs 0..max_steps fixed steps of
-``STEP`` seconds (the systems stage by stage: control (camera, overlays,
-playback) -> animate -> propagate -> after propagation (root motion), each
-timed for the HUD); then the window's RenderSystem draws.  Input is recorded by event handlers into
+Per frame: ``tick(elapsed)`` runs 0..max_steps fixed steps of ``STEP``
+seconds (the systems stage by stage: input (the UI's keys, clicks and
+camera points) -> control (camera, overlays, playback) -> animate ->
+propagate -> after propagation (root motion), each timed for the HUD); then
+the window's RenderSystem draws.  Input is recorded by event handlers into
 ``self.input`` only.
 """
 from __future__ import annotations
@@ -31,7 +32,7 @@ from game.core.model import Model
 from game.ui import bindings, camera_math
 from game.ui.viewer_ui import ModelUi, UiContext, ViewerUi
 from systems.animation import root_motion
-from systems.control import camera_control, overlay_control, playback_control
+from systems.control import camera_control, overlay_control, playback_control, ui_input
 
 STEP = 1.0 / 120.0
 ERROR_SECONDS = 8.0     # how long a failed load's message stays over a playing model
@@ -112,6 +113,7 @@ class Viewer:
         self.open(self.path)
 
     def _add_systems(self) -> None:
+        self.world.add_system(ui_input.UiInputSystem(self.ui, self.input, self.camera))
         self.camera_system = camera_control.CameraControlSystem()
         self.world.add_system(self.camera_system)
         self.world.add_system(overlay_control.OverlayControlSystem())
@@ -190,20 +192,6 @@ class Viewer:
         self.world.activate()
         self.ui.release(x, y)
 
-    def _ui_input(self) -> None:
-        """The UI's keys and the view's clicks, before the systems see the step's input."""
-        if self.character is None:
-            return
-        self.world.activate()
-        self.input.pressed[:] = self.ui.take_keys(self.input.pressed)
-        for x, y in self.input.clicks:
-            self.ui.click(x, y)
-        self.input.clicks.clear()
-
-    def _camera_points(self) -> None:
-        """Where orbit turns and what follow keeps in view (before each step)."""
-        self.camera.focus_point, self.camera.follow_point = self.ui.camera_points()
-
     def poll_loading(self) -> None:
         """Install the model when the loading thread is done (main thread)."""
         if self._future is None or not self._future.done():
@@ -257,10 +245,7 @@ class Viewer:
             self._expire_status(elapsed)
         steps = self.stepper.advance(elapsed)
         self.timings.clear()
-        if steps:
-            self._ui_input()
         for k in range(steps):
-            self._camera_points()
             self.world.step(STEP, self.timings)
             if k == 0:
                 self.input.end_step()
@@ -270,8 +255,6 @@ class Viewer:
 
     def step_once(self, dt: float = 0.0) -> None:
         """Run every system once with ``dt`` (offscreen rendering, tests)."""
-        self._ui_input()
-        self._camera_points()
         self.world.step(dt)
         self.input.end_step()
 

@@ -216,7 +216,7 @@ class CameraControlSystem(esper.Processor):
     middle-drag pan.  :meth:`set_viewport` sets both.
     """
 
-    STAGE = stages.CONTROL      # added first: the view moves before playback
+    STAGE = stages.CONTROL
 
     def __init__(self, aspect: float = camera_math.DEFAULT_ASPECT,
                  viewport_height: float = DEFAULT_VIEWPORT_HEIGHT):

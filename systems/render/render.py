@@ -30,6 +30,7 @@ from components.view.camera import Camera
 from components.view.overlays import Overlays
 from game.anim.pose_store import PoseStore
 from game.ui import camera_math
+from systems import stages
 from systems.render import gl_draw
 from systems.render.lines import LinesPass
 from systems.render.meshes import MeshLook, MeshPass
@@ -43,6 +44,8 @@ BACKGROUND = (0.12, 0.13, 0.16, 1.0)     # RGBA 0..1, the cleared framebuffer
 
 class RenderSystem:
     """Draws the store's characters as seen by the first Camera entity."""
+
+    STAGE = stages.RENDER          # once per drawn frame, after the steps
 
     def __init__(self, store: PoseStore, window=None):
         """``window``: the pyglet window whose projection the 2D UI sets to

@@ -20,7 +20,7 @@ def viewer():
 
 def test_systems_run_in_a_fixed_order(viewer):
     assert viewer.world.system_order() == [
-        "CameraControlSystem", "OverlayControlSystem", "PlaybackControlSystem",
+        "UiInputSystem", "CameraControlSystem", "OverlayControlSystem", "PlaybackControlSystem",
         "AnimationSystem", "HierarchySystem", "RootMotionSystem"]
 
 

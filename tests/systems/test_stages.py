@@ -10,12 +10,19 @@ from systems.animation.root_motion import RootMotionSystem
 from systems.control.camera_control import CameraControlSystem
 from systems.control.overlay_control import OverlayControlSystem
 from systems.control.playback_control import PlaybackControlSystem
+from systems.control.ui_input import UiInputSystem
 
 
 def test_every_system_declares_a_known_stage():
-    for system in (CameraControlSystem, OverlayControlSystem, PlaybackControlSystem, AnimationSystem,
-                   HierarchySystem, RootMotionSystem):
+    for system in (UiInputSystem, CameraControlSystem, OverlayControlSystem, PlaybackControlSystem,
+                   AnimationSystem, HierarchySystem, RootMotionSystem):
         assert system.STAGE in stages.STEP_ORDER, system
+
+
+def test_the_render_stage_is_not_part_of_a_step(world):
+    from types import SimpleNamespace
+    with pytest.raises(ValueError, match="unknown stage 'render'"):
+        world.add_system(SimpleNamespace(STAGE=stages.RENDER, process=lambda dt: None))
 
 
 def test_a_step_runs_stage_by_stage_whatever_the_order_added(world):
