@@ -37,7 +37,7 @@ def reference_world():
 
 @pytest.fixture(scope="session", autouse=True)
 def _model_cache_in_a_temporary_folder(tmp_path_factory):
-    """The model cache (game/io/model_cache.py) of every test and of every
+    """The model cache (game/io/cache/) of every test and of every
     process a test starts lives in a per-session temporary folder, never in
     the user's own cache."""
     with pytest.MonkeyPatch.context() as patch:

@@ -7,7 +7,8 @@ A module may import its own layer and the layers its row of ``ALLOWED``
 names, nothing else: not at module level, not inside a function, not under
 ``if TYPE_CHECKING``.  ``io`` and ``analysis`` are siblings (neither imports
 the other); ``systems`` may read ``ui`` (layouts to draw, the key table),
-never the reverse.  On top of the direction: no import cycles between
+never the reverse; nothing inside ``io`` imports its orchestrator
+``game.io.load``.  On top of the direction: no import cycles between
 modules at all (function-level imports included), and the lower layers stay
 free of the libraries that belong higher up (``FORBIDDEN``).
 
@@ -38,6 +39,9 @@ ALLOWED = {
     APP: {CORE, ANIM, IO, ANALYSIS, UI, SYSTEMS, COMPONENTS},
     BENCH: {CORE, ANIM, IO, ANALYSIS, UI, SYSTEMS, COMPONENTS, APP},
 }
+
+# entry points of a layer that the layer itself never imports (only layers above do)
+ORCHESTRATORS = {"game.io.load": IO}
 
 # third-party and standard libraries a layer must not reach (its first dotted part)
 FORBIDDEN = {
@@ -121,6 +125,8 @@ def direction_violations(edges: dict[str, list[tuple[str, int]]]) -> list[str]:
                     bad.append(f"{where}: {own} must not use {target.split('.')[0]}")
             elif theirs != own and theirs not in ALLOWED[own]:
                 bad.append(f"{where}: {own} may import only {sorted(ALLOWED[own]) or 'nothing of ours'}")
+            elif ORCHESTRATORS.get(target) == own and module != target:
+                bad.append(f"{where}: only the layers above {own} use its orchestrator")
     return bad
 
 
@@ -154,12 +160,6 @@ def cycles(edges: dict[str, list[tuple[str, int]]]) -> list[list[str]]:
         if node not in index:
             visit(node)
     return groups
-
-
-def _package_edges(edges):
-    """``from game.anim import kernels`` also runs ``game/anim/__init__.py``:
-    an edge to a package is an edge to the package module, which is ours."""
-    return edges
 
 
 def test_every_product_module_is_in_a_layer():
@@ -209,6 +209,7 @@ def _edges_with(module: str, source: str) -> dict:
     ("game.core.extra", "import esper\n"),
     ("game.ui.extra", "def draw():\n    import pyglet\n"),
     ("game.anim.extra", "from ..app import world\n"),                  # relative, against the direction
+    ("game.io.extra", "from .load import load_model\n"),               # the orchestrator, from below
 ])
 def test_an_import_against_the_direction_is_caught(module, source):
     assert direction_violations(_edges_with(module, source))

@@ -1,5 +1,6 @@
-"""The playback clock: advancing characters' clip time by fixed steps, and
-the frame grid of a clip (frame numbers, one frame forward or back).
+"""The playback clock: advancing characters' clip time by fixed steps, the
+frame grid of a clip (frame numbers, one frame forward or back) and the
+speed grid (:func:`step_speed`).
 
 Times are **seconds** of clip time (float64, so long sessions do not
 drift); ``frame_seconds`` is the clip's key interval (the library's
@@ -17,6 +18,9 @@ from game.anim.pose_store import CharacterGroup
 
 # Fraction of a frame within which a time counts as being on a frame.
 _GRID_TOLERANCE = 1e-6
+
+SPEED_STEP = 0.25       # playback speed changes by this much per press (x real time)
+SPEED_LIMIT = 8.0       # and stays within [-SPEED_LIMIT, SPEED_LIMIT]
 
 
 def frame_number(seconds: float, frame_seconds: float) -> int:
@@ -57,6 +61,14 @@ def step_frame(seconds: float, frame_seconds: float, duration: float, loop: bool
     elif target < 0:
         return 0.0
     return min(target * frame_seconds, duration)
+
+
+def step_speed(speed: float, delta: float) -> float:
+    """``speed + delta`` kept a multiple of SPEED_STEP (0.25, so no float
+    drift; an off-grid speed snaps to the grid) and within
+    [-SPEED_LIMIT, SPEED_LIMIT] ([-8, 8]); never -0.0."""
+    speed = round((speed + delta) / SPEED_STEP) * SPEED_STEP
+    return float(min(max(speed, -SPEED_LIMIT), SPEED_LIMIT)) + 0.0   # + 0.0: no -0.0
 
 
 def advance(group: CharacterGroup, dt: float, reference: bool = False) -> None:

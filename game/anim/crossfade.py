@@ -21,6 +21,7 @@ import numpy as np
 from game.anim.pose_store import CharacterGroup
 
 DEFAULT_SECONDS = 0.25     # the viewer's crossfade length unless told (--crossfade, O)
+CYCLE = (0.0, 0.1, 0.25, 0.5, 1.0)   # seconds: the lengths clip.crossfade (O) cycles through
 
 
 def begin(group: CharacterGroup, duration: float) -> np.ndarray:

@@ -60,6 +60,22 @@ def hold_in_place(group: CharacterGroup) -> None:
     group.world[:, :, :3, 3] -= offset[:, None, :].astype(group.world.dtype)
 
 
+def held_in_place(points: np.ndarray, root_points: np.ndarray, hold: np.ndarray) -> np.ndarray:
+    """Points as they are shown in place (e.g. a joint's motion trail).
+
+    ``points`` (n, 3): world positions (world units, y up) of a joint at n
+    moments; ``root_points`` (n, 3): the motion root's world positions at the
+    same moments; ``hold`` (3,): where the root is held (``group.hold`` of
+    the row, or the root's position now before in-place began for it).
+    Returns a new (n, 3) array: each point minus the root's travel from
+    ``hold`` at its moment, in x and z only (y, vertical motion, is kept),
+    as :func:`hold_in_place` moves the posed joints.
+    """
+    offset = np.asarray(root_points) - np.asarray(hold)
+    offset[..., 1] = 0.0
+    return np.asarray(points) - offset
+
+
 def release(group: CharacterGroup) -> None:
     """Forget where the characters are held (in place turned off)."""
     group.hold[:] = np.nan

@@ -230,8 +230,9 @@ class Viewer:
                 self.status = ""
 
     def _failed(self, error: ModelError) -> None:
-        """Show a failed load; the model already shown (if any) keeps playing."""
-        self.error = error
+        """Show a failed load; the model already shown (if any) keeps playing.
+        ``error`` is kept without its traceback (no frames held alive)."""
+        self.error = error.with_traceback(None)
         keep = " (still showing the previous model)" if self.character is not None else ""
         self.status = f"error: {error}{keep}"
         self._status_age = 0.0

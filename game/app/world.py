@@ -34,7 +34,8 @@ class World:
                  crossfade: float = 0.0):
         """``reference=True`` runs the plain numpy systems instead of the kernels;
         ``dtype`` is the pose precision (the viewer uses float32); ``crossfade``
-        the seconds a clip switch blends over (0: cut; the viewer uses 0.25)."""
+        the seconds a clip switch blends over (0: cut; the viewer uses
+        ``game.anim.crossfade.DEFAULT_SECONDS``)."""
         self.name = name or f"world-{next(_names)}"
         self.store = PoseStore(dtype, crossfade)
         self.reference = reference

@@ -20,9 +20,10 @@ sys.path.insert(0, {root!r})
 from game.io import assimp_abi
 mode = {mode!r}
 if mode == "bare":
+    from game.io.scene.read import IMPORT_FLAGS
     lib = assimp_abi.library()
     start = time.perf_counter()
-    scene = lib.import_file({path!r}.encode(), 0x8 | 0x8000 | 0x40)
+    scene = lib.import_file({path!r}.encode(), IMPORT_FLAGS)
     lib.release_import(scene)
 elif mode == "in-process":
     assimp_abi.library()

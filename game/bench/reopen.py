@@ -21,7 +21,6 @@ import contextlib
 import os
 import shutil
 import statistics
-import sys
 import tempfile
 
 from game.bench.files import DEFAULT_FILE
@@ -74,15 +73,15 @@ def bench_reopen(path: str, runs: int) -> dict:
             "second_open_ms": ms([p[1] for p in pairs])}
 
 
-def main(argv=None) -> int:
+def main(argv: list[str]) -> int:
+    """``argv``: the options after ``reopen``."""
     parser = argparse.ArgumentParser(prog="python -m game.bench reopen")
     parser.add_argument("file", nargs="?", default=DEFAULT_FILE)
     parser.add_argument("--runs", type=int, default=7)
     args = parser.parse_args(argv)
     if args.runs < 1:
         parser.error("--runs must be at least 1")
-    print("command: python -m game.bench reopen " + " ".join(argv if argv is not None else sys.argv[1:]),
-          flush=True)
+    print("command: python -m game.bench reopen " + " ".join(argv), flush=True)
     r = bench_reopen(os.path.abspath(args.file), args.runs)
     print(f"file: {r['file']}; median of {r['runs']} fresh processes each, ms")
     print(f"  assimp bare aiImportFile               {r['assimp_import_ms']:8.1f}   (baseline)")

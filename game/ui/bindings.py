@@ -8,6 +8,8 @@ Each :class:`Binding` is one action: its id (what the code asks for:
 a row are one line of the help overlay (:mod:`game.ui.help`) and of the
 README's Controls table (``scripts/controls_table.py``), whose key column
 is made from the keys here, so neither can drift from what the code reads.
+Numbers in the texts are formatted from where the code keeps them (the
+speed step, the crossfade lengths, :data:`CROWD_STEP`), not repeated.
 
 Mouse bindings (``device == "mouse"``) name the button as the input state
 records it ("LEFT", "MIDDLE", "RIGHT"; "WHEEL" for the wheel), the gesture
@@ -31,9 +33,11 @@ from dataclasses import dataclass
 
 from components.view import input_state
 from components.view.input_state import CTRL_PREFIX
+from game.anim import clock, crossfade
 
 SECTIONS = ("camera", "playback", "clips", "selection", "overlays", "file")
 DEVICES = ("key", "mouse", "drop")
+CROWD_STEP = 10         # characters app.crowd_remove / app.crowd_add take away / add
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,9 @@ def _mouse(button: str, gesture: str, place: str = "") -> _Control:
 
 _DROP = _Control("drop")
 
+# the crossfade lengths as the help writes them: "0 (cut), 0.1, 0.25, 0.5, 1"
+_CROSSFADES = ", ".join(f"{seconds:g}" + (" (cut)" if seconds == 0 else "") for seconds in crossfade.CYCLE)
+
 # (section, when, help, doc or None, ((action, keys), ...)).  keys: a name, a tuple
 # of names (alternatives), or _mouse(...) / _DROP.  The help text gets "<when>: ".
 _ROWS = (
@@ -112,7 +119,7 @@ _ROWS = (
     ("playback", "", "one frame back / forward (while paused)", None,
      (("playback.frame_back", "LEFT"), ("playback.frame_forward", "RIGHT"))),
     ("playback", "", "speed up / down (through zero to reverse)",
-     "speed up / down in steps of 0.25x, through zero to reverse",
+     f"speed up / down in steps of {clock.SPEED_STEP:g}x, through zero to reverse",
      (("playback.faster", ("UP", "PLUS")), ("playback.slower", ("DOWN", "MINUS")))),
     ("playback", "", "jump to the start / end of the clip", None,
      (("playback.start", "HOME"), ("playback.end", "END"))),
@@ -123,7 +130,7 @@ _ROWS = (
     # --- clips
     ("clips", "", "previous / next clip (crossfaded)", None,
      (("clip.previous", "BRACKETLEFT"), ("clip.next", "BRACKETRIGHT"))),
-    ("clips", "", "crossfade length: 0 (cut), 0.1, 0.25, 0.5, 1 s", None, (("clip.crossfade", "O"),)),
+    ("clips", "", f"crossfade length: {_CROSSFADES} s", None, (("clip.crossfade", "O"),)),
     ("clips", "", "the clip list (open / close)", None, (("clip.list", "TAB"),)),
     ("clips", "clip list", "up / down a row", "move the highlight up / down a row",
      (("list.up", "UP"), ("list.down", "DOWN"))),
@@ -168,7 +175,7 @@ _ROWS = (
     ("overlays", "", "this help", "help (this list, in the window)", (("overlay.help", ("H", "F1")),)),
     # --- file and window
     ("file", "", "reload the file", None, (("app.reload", "F5"),)),
-    ("file", "", "remove / add 10 characters (a crowd)", None,
+    ("file", "", f"remove / add {CROWD_STEP} characters (a crowd)", None,
      (("app.crowd_remove", "COMMA"), ("app.crowd_add", "PERIOD"))),
     ("file", "", "open it (the current model stays if it fails)",
      "open it (if it fails, the error shows and the current model stays)", (("app.open", _DROP),)),

@@ -222,7 +222,6 @@ class ClipListState:
 
     ACTIONS = bindings.actions_by_key(("list.up", "list.down", "list.page_up", "list.page_down",
                                        "list.first", "list.last", "list.pick", "list.close"))
-    KEYS = frozenset(ACTIONS)
 
     def __init__(self, count: int):
         self.count = int(count)
@@ -261,7 +260,7 @@ class ClipListState:
 
     def key(self, name: str, visible: int) -> tuple[bool, int | None]:
         """Apply a key: (consumed, picked clip index or None).  Nothing is
-        consumed while closed, nor keys other than :attr:`KEYS`."""
+        consumed while closed, nor keys other than those of :attr:`ACTIONS`."""
         action = self.ACTIONS.get(name)
         if not self.is_open or action is None:
             return False, None

@@ -14,7 +14,8 @@ clip list (``clip.list``; while open it takes its ``list.*`` keys: Up / Down,
 PageUp / PageDown, Home / End, Enter, Esc); Ctrl+Up / Ctrl+Down / Ctrl+Left /
 Ctrl+Right select the parent / first child / previous / next sibling joint
 (``select.*``); I the inspector (``ui.inspector``), T the motion trail
-(``ui.trail``); O cycles the crossfade length (``clip.crossfade``).
+(``ui.trail``); O cycles the crossfade length through
+``game.anim.crossfade.CYCLE`` (``clip.crossfade``).
 
 The UI reaches the viewer only through a :class:`UiContext`: the first
 character's playback, the model, the overlays, the camera, the pose store
@@ -32,13 +33,12 @@ from components.character.playback import Playback
 from components.view.camera import Camera
 from components.view.overlays import Overlays
 from game.analysis import diagnostics, trail
-from game.anim import root_motion
+from game.anim import crossfade, root_motion
 from game.anim.pose_store import PoseStore
 from game.core import topology
 from game.core.model import Model
 from game.ui import bindings, camera_math, inspector, picking, timeline
 
-CROSSFADES = (0.0, 0.1, 0.25, 0.5, 1.0)      # seconds, cycled by clip.crossfade (O)
 NAVIGATION = bindings.key_map({"select.parent": "parent", "select.child": "child",
                                "select.previous_sibling": "previous", "select.next_sibling": "next"})
 # key -> action, for the other keys the UI takes
@@ -178,8 +178,8 @@ class ViewerUi:
             self.trail_shown = not self.trail_shown
         elif action == "clip.crossfade":
             store = self.context.store
-            later = [c for c in CROSSFADES if c > store.crossfade + 1e-9]
-            store.crossfade = later[0] if later else CROSSFADES[0]
+            later = [c for c in crossfade.CYCLE if c > store.crossfade + 1e-9]
+            store.crossfade = later[0] if later else crossfade.CYCLE[0]
         else:
             return False
         return True
@@ -323,7 +323,8 @@ class ViewerUi:
 
     def _in_place(self, points: np.ndarray, playback) -> np.ndarray:
         """The trail as the character is shown in place: at every sample the
-        motion root's horizontal travel from where it is held is removed."""
+        motion root's horizontal travel from where it is held is removed
+        (:func:`game.anim.root_motion.held_in_place`)."""
         group = playback.slot.group
         row = playback.slot.row
         root = int(root_motion.motion_roots(group)[playback.clip])
@@ -331,9 +332,7 @@ class ViewerUi:
                                               group.placement[row], span=TRAIL_SPAN,
                                               samples=TRAIL_SAMPLES, loop=playback.loop)
         hold = group.hold[row] if not np.isnan(group.hold[row, 0]) else roots[len(roots) // 2]
-        offset = roots - hold
-        offset[:, 1] = 0.0
-        return points - offset
+        return root_motion.held_in_place(points, roots, hold)
 
     def trail_style(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(past (n,), keep (n - 1,)) for the trail's samples: which are where

@@ -3,13 +3,13 @@
 Reads the key presses of an :class:`~components.view.input_state.InputState`
 (``pressed``, in order; the input is not cleared here, the app calls
 ``end_step``) and applies each one to every character that has a
-:class:`~components.character.playback.Playback` component.  The keys are
-those of the binding table (game/ui/bindings.py: ``playback.*``,
-``clip.previous`` / ``clip.next``), which this module reads them from:
+:class:`~components.character.playback.Playback` component.  Which keys
+trigger what is the binding table's (game/ui/bindings.py, read into
+``ACTIONS``); by action:
 
-``SPACE``
+``playback.pause``
     toggle playing / paused.
-``LEFT`` / ``RIGHT``
+``playback.frame_back`` / ``playback.frame_forward``
     only while paused: one frame (``library.frame_seconds[clip]``) back /
     forward, landing on the frame grid ``k * frame_seconds`` (from a time
     between two frames, the previous / next grid frame).  The last frame is
@@ -17,28 +17,30 @@ those of the binding table (game/ui/bindings.py: ``playback.*``,
     last frame goes to 0, back from 0 goes to the last frame.  Clamp mode
     clamps to [0, duration] (forward from the last grid frame reaches
     ``duration`` itself when that is not on the grid).  **While playing
-    these keys do nothing** (time is moving anyway; pause first).
-``UP`` / ``PLUS``, ``DOWN`` / ``MINUS``
-    speed +/- 0.25, kept a multiple of 0.25 (``round(speed * 4) / 4``, so
-    no float drift; an off-grid speed snaps to the grid on the first press)
-    and clamped to [-8, 8].  Going through 0 to negative speeds plays
-    backwards.
-``HOME`` / ``END``
+    these do nothing** (time is moving anyway; pause first).
+``playback.faster`` / ``playback.slower``
+    speed +/- ``SPEED_STEP`` (0.25x), kept a multiple of it and clamped to
+    [-``SPEED_LIMIT``, ``SPEED_LIMIT``] ([-8, 8]) by
+    :func:`game.anim.clock.step_speed`, where both constants live (no float
+    drift; an off-grid speed snaps to the grid on the first press).  Going
+    through 0 to negative speeds plays backwards.
+``playback.start`` / ``playback.end``
     seconds = 0 / seconds = duration; the playing state is kept.  Paused,
-    END shows the last frame (the animation system holds [0, duration]
+    the end shows the last frame (the animation system holds [0, duration]
     for paused characters); playing in loop mode, the next advance wraps
     ``duration`` to the start (``duration + dt*speed`` -> ``dt*speed``).
-``BRACKETLEFT`` / ``BRACKETRIGHT``
+``clip.previous`` / ``clip.next``
     previous / next clip, wrapping over the model's real clips
     ``0 .. clip_count - 1`` (never the rest pose), seconds reset to 0.
     Nothing when the model has fewer than 2 clips.  From the rest pose
-    (``P``) it leaves rest-pose mode, counting from the remembered clip.
-``L``
+    (``playback.rest``) it leaves rest-pose mode, counting from the
+    remembered clip.
+``playback.loop``
     toggle loop / clamp.
-``P``
+``playback.rest``
     toggle the rest (bind) pose: the clip becomes ``library.clip_count``
     (seconds 0) and the previous clip and time are remembered in a
-    :class:`RestMemory` component on the character; pressing ``P`` again
+    :class:`RestMemory` component on the character; the action again
     restores them.  A character already on the rest pose without a memory
     (spawned so) goes to clip 0; a model without clips stays at rest.
 
@@ -52,12 +54,9 @@ import esper
 
 from components.character.playback import Playback
 from components.view.input_state import InputState
-from game.anim.clock import step_frame
+from game.anim.clock import SPEED_STEP, step_frame, step_speed
 from game.ui import bindings
 from systems import stages
-
-SPEED_STEP = 0.25
-SPEED_LIMIT = 8.0
 
 FRAME_STEPS = {"playback.frame_back": -1, "playback.frame_forward": 1}      # action -> frames
 SPEED_STEPS = {"playback.faster": SPEED_STEP, "playback.slower": -SPEED_STEP}
@@ -67,14 +66,8 @@ ACTIONS = bindings.actions_by_key(("playback.pause", *FRAME_STEPS, *SPEED_STEPS,
                                    "playback.end", *CLIP_STEPS, "playback.loop", "playback.rest"))
 
 
-def step_speed(speed: float, delta: float) -> float:
-    """``speed + delta`` kept a multiple of 0.25 and within [-8, 8]."""
-    speed = round((speed + delta) / SPEED_STEP) * SPEED_STEP
-    return float(min(max(speed, -SPEED_LIMIT), SPEED_LIMIT)) + 0.0   # + 0.0: no -0.0
-
-
 class RestMemory:
-    """On a character showing the rest pose via ``P``: what to go back to."""
+    """On a character showing the rest pose via ``playback.rest``: what to go back to."""
 
     __slots__ = ("clip", "seconds")
 

@@ -142,7 +142,7 @@ def test_a_model_with_meshes_loads_forty_times_without_leaks(tracing):
 @pytest.fixture(scope="module")
 def window():
     from game.app import screenshot
-    win = screenshot.offscreen_window(*long_session.SIZE)   # ModelError with the reason -> test error
+    win = screenshot.offscreen_window(*long_session.SIZE)   # DisplayError with the reason -> test error
     yield win
     win.close()
 

@@ -229,18 +229,3 @@ def test_null_child_pointers_are_skipped(models):
     """assimp's RAW importer leaves NULL entries in a node's children."""
     model = load_model(os.path.join(models, "RAW/WithColor.raw"))
     assert model.meshes and model.skeleton.count == 0
-
-
-def test_the_orchestrator_is_imported_by_nothing_inside_game_io():
-    """game/io/load.py puts cache, worker, scene reading and sanitising
-    together; no module of game/io imports it (the worker reads and
-    sanitises through those modules directly)."""
-    import ast
-    import pathlib
-    io = pathlib.Path(__file__).resolve().parent.parent.parent / "game" / "io"
-    for path in io.rglob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ""] + [f"{node.module}.{a.name}" for a in node.names] \
-                if isinstance(node, ast.ImportFrom) else []
-            assert "game.io.load" not in names, f"{path} imports game.io.load"

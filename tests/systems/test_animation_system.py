@@ -17,7 +17,6 @@ import pytest
 
 from game.anim import clock, kernels
 from game.anim.clip_library import ClipLibrary
-from systems import stages
 
 import builders
 
@@ -175,7 +174,6 @@ def test_mixed_clips_in_one_group(world):
 
 def test_animation_runs_before_hierarchy(world):
     assert world.system_order() == ["AnimationSystem", "HierarchySystem"]
-    assert stages.STEP_ORDER.index(stages.ANIMATE) < stages.STEP_ORDER.index(stages.PROPAGATE)
 
 
 def test_numpy_and_kernel_agree_on_a_real_file_with_uneven_tracks(models):

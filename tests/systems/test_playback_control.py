@@ -516,6 +516,10 @@ def test_pure_helpers():
     assert step(0.5, 0.25, 1.0, True, +1) == 0.75
     assert step(0.0, 0.25, 0.0, True, +1) == 0.0          # zero-length clip
     assert step(0.0, 0.25, 1.0, False, -1) == 0.0
-    assert playback_control.step_speed(7.9, 0.25) == 8.0
-    assert playback_control.step_speed(-0.25, 0.25) == 0.0
+    assert clock.step_speed(7.9, 0.25) == 8.0
+    assert clock.step_speed(-0.25, 0.25) == 0.0
+    assert clock.step_speed(0.3, 0.0) == 0.25                 # off the grid: snaps
+    assert clock.step_speed(-8.0, -0.25) == -8.0              # clamped
+    assert (clock.SPEED_STEP, clock.SPEED_LIMIT) == (0.25, 8.0)
+    assert playback_control.SPEED_STEPS == {"playback.faster": 0.25, "playback.slower": -0.25}
     assert np.isclose(step(1.0, 1 / 30, 1.0, True, -1), 29 / 30)

@@ -18,7 +18,7 @@ SIZE = (320, 240)
 @pytest.fixture(scope="module")
 def window():
     from game.app import screenshot
-    win = screenshot.offscreen_window(*SIZE)      # ModelError with the reason -> test error
+    win = screenshot.offscreen_window(*SIZE)      # DisplayError with the reason -> test error
     yield win
     win.close()
 

@@ -105,7 +105,7 @@ def test_the_cache_does_not_keep_a_group_alive():
 @pytest.fixture(scope="module")
 def window():
     from game.app import screenshot
-    win = screenshot.offscreen_window(*SIZE)      # ModelError with the reason -> test error
+    win = screenshot.offscreen_window(*SIZE)      # DisplayError with the reason -> test error
     yield win
     win.close()
 
@@ -165,12 +165,15 @@ def test_drawing_hangs_nothing_on_the_groups(window):
         o = viewer.overlays
         o.names = o.axes = o.weights = o.help = True
         viewer.select_joint(viewer.model.skeleton.names[3])
-        renderer = RenderSystem(viewer.world.store)
-        render(window, viewer, renderer, 0.5, viewer.ui)         # the caches are built
+        viewer.playback().playing = False
+        viewer.playback().seconds = 0.5
+        viewer.step_once(0.0)
         groups = list(viewer.world.store)
-        before = [dict(vars(group)) for group in groups]
+        before = [dict(vars(group)) for group in groups]       # before the renderer saw them
+        renderer = RenderSystem(viewer.world.store)
         window.switch_to()
-        renderer.draw(*SIZE, "hud", "status", viewer.ui)
+        renderer.draw(*SIZE, "hud", "status", viewer.ui)        # the caches are built
+        renderer.draw(*SIZE, "hud", "status", viewer.ui)        # and used
         for group, attributes in zip(groups, before):
             assert vars(group).keys() == attributes.keys()
             assert all(vars(group)[name] is value for name, value in attributes.items())

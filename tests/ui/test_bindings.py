@@ -181,7 +181,7 @@ def test_the_dispatch_tables_are_the_tables_keys():
     assert overlay_control.SELECT_STEPS == {"PAGEUP": -1, "PAGEDOWN": 1}
     assert set(playback_control.ACTIONS) == {"SPACE", "LEFT", "RIGHT", "UP", "PLUS", "DOWN", "MINUS",
                                              "HOME", "END", "BRACKETLEFT", "BRACKETRIGHT", "L", "P"}
-    assert timeline.ClipListState.KEYS == {"UP", "DOWN", "PAGEUP", "PAGEDOWN", "HOME", "END",
+    assert set(timeline.ClipListState.ACTIONS) == {"UP", "DOWN", "PAGEUP", "PAGEDOWN", "HOME", "END",
                                            "RETURN", "ESCAPE"}
     assert viewer_ui.NAVIGATION == {"CTRL+UP": "parent", "CTRL+DOWN": "child", "CTRL+LEFT": "previous",
                                     "CTRL+RIGHT": "next"}

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from game.analysis import diagnostics
-from game.anim import root_motion
+from game.anim import crossfade, root_motion
 from game.app.viewer import STEP, Viewer
 from game.ui import camera_math, viewer_ui
 
@@ -321,9 +321,9 @@ def test_i_and_t_toggle_the_inspector_and_the_trail(cmu):
 
 def test_o_cycles_the_crossfade_lengths_and_wraps(cmu):
     store = cmu.world.store
-    assert store.crossfade == 0.25 == viewer_ui.CROSSFADES[2]
+    assert store.crossfade == 0.25 == crossfade.CYCLE[2]
     seen = []
-    for _ in range(len(viewer_ui.CROSSFADES)):
+    for _ in range(len(crossfade.CYCLE)):
         press(cmu, "O")
         seen.append(store.crossfade)
     assert seen == [0.5, 1.0, 0.0, 0.1, 0.25]

@@ -92,7 +92,7 @@ def _encode_library(library, arrays: codec.Arrays):
     try:
         return codec.encode(library, trial), trial
     except TypeError as exc:
-        _note("model cache: clip library not stored (%s); rebuilt on load", exc)
+        note("model cache: clip library not stored (%s); rebuilt on load", exc)
         return None, arrays
 
 
@@ -115,7 +115,8 @@ def _write_atomically(entry: str, pieces: list) -> None:
         raise
 
 
-def _note(message: str, *args) -> None:
-    """Log at INFO level (silent unless the application configures logging)."""
-    import logging  # only on this rare path
-    logging.getLogger(__name__).info(message, *args)
+def note(message: str, *args) -> None:
+    """Log at INFO level on "game.io.cache" (silent unless the application
+    configures logging): the cache never prints and never fails a load."""
+    import logging  # only on these rare paths
+    logging.getLogger("game.io.cache").info(message, *args)

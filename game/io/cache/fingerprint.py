@@ -24,7 +24,7 @@ APP_NAME = "skelview"       # in every salt, and the cache folder's name
 # Every module whose code decides what a load returns, by module name: the
 # scene reading, the sanitising, the model's classes, the packed clips stored
 # beside it, the worker that builds them and hands them over, and the cache's
-# own encoding.  (tests/test_model_cache.py checks the list is closed under
+# own encoding.  (tests/io/test_model_cache.py checks the list is closed under
 # their imports.)
 SOURCES = (
     "game.core.errors", "game.core.model", "game.core.topology", "game.core.vqs",

@@ -24,7 +24,7 @@ import os
 import time
 
 from game.anim.clip_library import ClipLibrary
-from game.io.cache.entry import TEMP_PREFIX, read_entry, write_entry
+from game.io.cache.entry import TEMP_PREFIX, note, read_entry, write_entry
 from game.io.cache.fingerprint import APP_NAME, file_key
 
 MAX_BYTES = 512 * 2 ** 20   # the whole folder, bytes
@@ -59,7 +59,7 @@ def lookup(path: str):
         signature = _signature(absolute)
         pending = Pending(folder, file_key(absolute), absolute, signature)
     except Exception as exc:              # unreadable file, odd environment: no cache
-        _note("model cache off for %s: %s", path, exc)
+        note("model cache off for %s: %s", path, exc)
         return None, None
     return _load_ready(pending), pending
 
@@ -82,7 +82,7 @@ def store(pending: Pending | None, model) -> bool:
         evict(pending.folder, MAX_BYTES, keep=entry_path(pending.folder, pending.key))
         return written
     except Exception as exc:
-        _note("model cache: cannot store %s (%s); caching skipped", pending.path, exc)
+        note("model cache: cannot store %s (%s); caching skipped", pending.path, exc)
         return False
 
 
@@ -114,7 +114,7 @@ def _load_ready(pending: Pending):
     except FileNotFoundError:
         return None
     except Exception as exc:
-        _note("model cache: ignoring entry %s (%s)", entry, exc)
+        note("model cache: ignoring entry %s (%s)", entry, exc)
         _remove(entry)
         return None
     if model is None:
@@ -122,7 +122,7 @@ def _load_ready(pending: Pending):
     try:
         ClipLibrary.for_model(model)      # when the entry holds none
     except Exception as exc:              # let the import path report it as a ModelError
-        _note("model cache: clip library of %s failed (%s)", entry, exc)
+        note("model cache: clip library of %s failed (%s)", entry, exc)
         return None
     _touch(entry)
     return model
@@ -169,10 +169,3 @@ def _remove(path: str) -> bool:
         return True
     except OSError:
         return False
-
-
-def _note(message: str, *args) -> None:
-    """Log at INFO level (silent unless the application configures logging):
-    the cache never prints and never fails a load."""
-    import logging  # only on these rare paths
-    logging.getLogger(__name__).info(message, *args)
