@@ -1,6 +1,7 @@
 """The running viewer, without the window: world, input, camera, systems,
-loading, fixed steps and the HUD text.  The window (game/app/window.py) and the
-offscreen screenshot (game/app/screenshot.py) both drive one of these.
+loading, fixed steps and the HUD text (laid out by game/ui/hud.py).  The
+window (game/app/window.py) and the offscreen screenshot
+(game/app/screenshot.py) both drive one of these.
 
 Per frame: ``tick(elapsed)`` runs 0..max_steps fixed steps of ``STEP``
 seconds (the systems stage by stage: input (the UI's keys, clicks and
@@ -22,20 +23,23 @@ from components.character.playback import Playback
 from components.view.camera import Camera
 from components.view.input_state import InputState
 from components.view.overlays import Overlays
-from game.anim import clock
 from game.anim.clip_library import ClipLibrary
 from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
 from game.app.frame_clock import FixedStepper
 from game.app.world import World
 from game.core.errors import ModelError
 from game.core.model import Model
-from game.ui import bindings, camera_math
+from game.ui import bindings, camera_math, hud
 from game.ui.viewer_ui import ModelUi, UiContext, ViewerUi
 from systems.animation import root_motion
 from systems.control import camera_control, overlay_control, playback_control, ui_input
 
 STEP = 1.0 / 120.0
 ERROR_SECONDS = 8.0     # how long a failed load's message stays over a playing model
+# the keys read per frame by _open_requested (game/ui/bindings.py)
+RELOAD_KEYS = frozenset(bindings.keys_for("app.reload"))
+CROWD_ADD_KEYS = frozenset(bindings.keys_for("app.crowd_add"))
+CROWD_REMOVE_KEYS = frozenset(bindings.keys_for("app.crowd_remove"))
 
 
 @dataclass
@@ -214,12 +218,12 @@ class Viewer:
             path = self.input.dropped[-1]
             self.input.dropped.clear()
             self.open(path)
-        if any(k in bindings.keys_for("app.reload") for k in self.input.pressed):
-            self.input.pressed[:] = [k for k in self.input.pressed if k not in bindings.keys_for("app.reload")]
+        if any(k in RELOAD_KEYS for k in self.input.pressed):
+            self.input.pressed[:] = [k for k in self.input.pressed if k not in RELOAD_KEYS]
             self.reload()
         if self.character is not None:
-            change = 10 * (sum(k in bindings.keys_for("app.crowd_add") for k in self.input.pressed)
-                           - sum(k in bindings.keys_for("app.crowd_remove") for k in self.input.pressed))
+            change = bindings.CROWD_STEP * (sum(k in CROWD_ADD_KEYS for k in self.input.pressed)
+                                            - sum(k in CROWD_REMOVE_KEYS for k in self.input.pressed))
             if change:
                 self.resize_crowd(self.crowd_size + change)
 
@@ -266,39 +270,17 @@ class Viewer:
         return esper.component_for_entity(self.character, Playback)
 
     def hud_text(self) -> str:
-        systems = "  ".join(f"{name} {seconds * 1e3:.2f}" for name, seconds in self.frame_timings.items())
-        lines = [f"FPS {self.fps:5.1f}   {systems} ms" if self.fps else "FPS -"]
-        if self.render_ms:
-            lines[0] += f"   render {self.render_ms:.2f} ms"
+        """The HUD's text now (game/ui/hud.py makes it from these values)."""
         playback = self.playback()
-        if playback is not None:
-            lines.append(self._playback_line(playback))
-            if self.crowd_size > 1:
-                lines.append(f"characters {self.crowd_size}   "
-                             f"( {bindings.label('app.crowd_remove', 'app.crowd_add')} remove / add 10)")
-            store = self.world.store
-            lines.append(f"camera {self.camera.mode} ({bindings.label('camera.mode')})   "
-                         f"crossfade {store.crossfade:g} s ({bindings.label('clip.crossfade')})   "
-                         f"root motion {'in place' if store.in_place else 'on'} "
-                         f"({bindings.label('playback.in_place')})")
-            joint = self.ui.selected_joint()
-            if joint >= 0 and self.overlays.weights:
-                lines.append(f"selected joint: {self.model.skeleton.names[joint]}")
-        lines.append(f"{bindings.first_key_label('overlay.help')}: help")
-        return "\n".join(lines)
-
-    def _playback_line(self, playback: Playback) -> str:
-        library = self.library
-        frame_seconds = library.frame_seconds[playback.clip]
-        frame = clock.frame_number(playback.seconds, frame_seconds)
-        if playback.rest:
-            clip = "bind (rest) pose"
-        else:
-            clip = f"clip [{playback.clip}] {self.model.clips[playback.clip].name}"
-        state = "playing" if playback.playing else "paused"
-        mode = "loop" if playback.loop else "clamp"
-        return (f"{clip}   {playback.seconds:7.3f} / {playback.duration:.3f} s   frame {frame}   "
-                f"speed {playback.speed:+.2f}x   {mode}   {state}")
+        joint = self.ui.selected_joint() if playback is not None else -1
+        store = self.world.store
+        return hud.hud_text(
+            fps=self.fps, frame_timings=self.frame_timings, render_ms=self.render_ms,
+            playback=playback, model=self.model, library=self.library,
+            crowd_size=self.crowd_size, camera_mode=self.camera.mode,
+            crossfade=store.crossfade, in_place=store.in_place,
+            selected=self.model.skeleton.names[joint] if joint >= 0 else None,
+            weights=self.overlays.weights)
 
     def close(self) -> None:
         if self._future is not None:

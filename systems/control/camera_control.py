@@ -1,53 +1,60 @@
 """Camera control system: drive every camera from its entity's input.
 
-The keys named here are those of the binding table (game/ui/bindings.py:
-``camera.*``, ``fly.*``, ``orbit.*``), which this module reads them from.
+Which keys and mouse buttons do what is the binding table's
+(game/ui/bindings.py: ``camera.*``, ``fly.*``, ``orbit.*``; this module reads
+its key constants from it); below, the controls are named by their action.
 
 For each entity with both a ``Camera`` and an ``InputState``, first the
-step's presses in order: "C" cycles the mode fly -> orbit -> follow -> fly
-without moving the view (see game/ui/camera_math.py), "R" resets the current
-mode (:func:`game.ui.camera_math.reset`), "F" frames the stored bounds in every
-mode.  Then, by mode:
+step's presses in order: ``camera.mode`` cycles the mode fly -> orbit ->
+follow -> fly without moving the view (see game/ui/camera_math.py),
+``camera.reset`` resets the current mode (:func:`game.ui.camera_math.reset`),
+``camera.frame`` frames the stored bounds in every mode.  Then, by mode:
 
 Fly (as it always was):
 
-* held W / A / S / D move forward / left / back / right relative to where the
-  camera looks (forward includes pitch: a fly camera; strafing is along the
-  horizontal ``right``), Q / E up / down along world Y, at ``move_speed``
-  world units per second (times ``fast_factor`` while SHIFT is held); keys
-  held together move along the normalised sum, so diagonals are no faster;
-* "R" in ``pressed`` returns to the home pose, "F" re-frames the stored
-  bounds (``bounds_low/high``; nothing when unset);
-* while ``look_active``, ``look_dx`` / ``look_dy`` (pixels, x right, y up)
-  turn the view by ``look_radians_per_pixel``: mouse right turns right
-  (yaw decreases), mouse up looks up (pitch increases, clamped to ±89°);
-* the left drag, middle drag and wheel do nothing.
+* held ``fly.forward`` / ``fly.left`` / ``fly.back`` / ``fly.right`` move
+  forward / left / back / right relative to where the camera looks (forward
+  includes pitch: a fly camera; strafing is along the horizontal ``right``),
+  ``fly.up`` / ``fly.down`` up / down along world Y, at ``move_speed`` world
+  units per second (times ``fast_factor`` while ``camera.fast`` is held);
+  keys held together move along the normalised sum, so diagonals are no
+  faster;
+* ``camera.reset`` returns to the home pose, ``camera.frame`` re-frames the
+  stored bounds (``bounds_low/high``; nothing when unset);
+* while ``look_active`` (the ``camera.look`` drag), ``look_dx`` /
+  ``look_dy`` (pixels, x right, y up) turn the view by
+  ``look_radians_per_pixel``: mouse right turns right (yaw decreases), mouse
+  up looks up (pitch increases, clamped to ±89°);
+* the orbit drag, the pan drag and the wheel do nothing.
 
 Orbit (the eye ``distance`` from ``target``, looking at it):
 
-* left drag (``orbit_dx/dy``; the right drag too) turns the eye around the
-  target by ``orbit_radians_per_pixel`` (0.008 rad, about 785 px a turn) as
-  if grabbing the model: drag right -> the model turns right (the eye goes
-  left, yaw decreases), drag up -> the eye goes down (pitch increases,
-  clamped to ±89°);
-* held A / D move the eye left / right around the target, Q / E up / down
-  (``orbit_radians_per_second``, 1.5 rad/s), like W A S D Q E in fly mode;
-* wheel (``scroll_y`` notches, up = positive) zooms: distance times
-  ``zoom_per_notch`` (0.85) per notch up; held W / S zoom in / out by
+* the ``camera.orbit`` drag (``orbit_dx/dy``; the look drag too) turns the
+  eye around the target by ``orbit_radians_per_pixel`` (0.008 rad, about
+  785 px a turn) as if grabbing the model: drag right -> the model turns
+  right (the eye goes left, yaw decreases), drag up -> the eye goes down
+  (pitch increases, clamped to ±89°);
+* held ``orbit.left`` / ``orbit.right`` move the eye left / right around the
+  target, ``orbit.up`` / ``orbit.down`` up / down
+  (``orbit_radians_per_second``, 1.5 rad/s), on the keys that move a fly
+  camera;
+* the wheel (``camera.zoom``: ``scroll_y`` notches, up = positive) zooms:
+  distance times ``zoom_per_notch`` (0.85) per notch up; held
+  ``orbit.zoom_in`` / ``orbit.zoom_out`` zoom in / out by
   e^(``zoom_per_second`` x seconds) (1.5/s); the distance stays within
   4 x near .. far / 2;
-* middle drag (``pan_dx/dy``) moves the target (and the eye) in the view
-  plane so the point at the target's depth stays under the cursor
+* the ``camera.pan`` drag (``pan_dx/dy``) moves the target (and the eye) in
+  the view plane so the point at the target's depth stays under the cursor
   (world units per pixel from the fov, the distance and ``viewport_height``);
-* SHIFT held multiplies the key rates by ``fast_factor``.
+* ``camera.fast`` held multiplies the key rates by ``fast_factor``.
 
 Follow: orbit, and every step the target moves with ``Camera.follow_point``
 (set by the viewer; None / NaN: the target stays): it stays ``follow_offset``
 away from the point (anchored at the first step with a point after entering
-follow, F or a pan moves it).  The approach is exponential with time
-constant ``follow_seconds`` (0.15 s; 0 = rigid), so a jump of the point (a
-looping clip's root wrapping back, another joint selected) is a quick glide
-instead of a cut, and steady motion lags by speed x 0.15 s.
+follow, ``camera.frame`` or a pan moves it).  The approach is exponential
+with time constant ``follow_seconds`` (0.15 s; 0 = rigid), so a jump of the
+point (a looping clip's root wrapping back, another joint selected) is a
+quick glide instead of a cut, and steady motion lags by speed x 0.15 s.
 
 The system only reads the input and never clears it: each call applies
 whatever ``pressed`` and look deltas the InputState holds at that moment.
@@ -127,8 +134,8 @@ def look(cam: Camera, dx: float, dy: float) -> None:
 
 
 def apply_presses(cam: Camera, pressed, aspect: float) -> None:
-    """Act on C (next mode), R (reset the mode) and F (frame the stored
-    bounds) in press order."""
+    """Act on ``camera.mode`` (next mode), ``camera.reset`` (reset the mode)
+    and ``camera.frame`` (frame the stored bounds) in press order."""
     for key in pressed:
         if key == MODE_KEY:
             camera_math.set_mode(cam, camera_math.next_mode(cam.mode))
@@ -144,7 +151,7 @@ def orbit(cam: Camera, dx: float, dy: float) -> None:
 
 
 def orbit_keys(cam: Camera, held, dt: float) -> None:
-    """A / D / Q / E: move the eye around the target for ``dt`` seconds."""
+    """Held ``orbit.*`` keys: move the eye around the target for ``dt`` seconds."""
     yaw = sum(ORBIT_KEYS.get(key, (0.0, 0.0))[0] for key in held)
     pitch = sum(ORBIT_KEYS.get(key, (0.0, 0.0))[1] for key in held)
     if dt <= 0 or not (yaw or pitch):
@@ -155,7 +162,8 @@ def orbit_keys(cam: Camera, held, dt: float) -> None:
 
 
 def zoom(cam: Camera, notches: float, held, dt: float) -> None:
-    """Wheel ``notches`` (up positive: closer) and held W / S for ``dt`` seconds."""
+    """Wheel ``notches`` (up positive: closer) and held ``orbit.zoom_in`` /
+    ``orbit.zoom_out`` for ``dt`` seconds."""
     log_change = 0.0
     if math.isfinite(notches) and notches:
         log_change += notches * math.log(cam.zoom_per_notch)
@@ -210,10 +218,10 @@ def steer_orbit(cam: Camera, state: InputState, dt: float, viewport_height: floa
 class CameraControlSystem(esper.Processor):
     """Cameras from their InputState (see the module docstring).
 
-    ``aspect`` (width / height) is what F frames for; the window may update
-    it on resize (the default, 16:9, frames the same as any aspect >= 1).
-    ``viewport_height`` (pixels, the unit of the drag deltas) scales the
-    middle-drag pan.  :meth:`set_viewport` sets both.
+    ``aspect`` (width / height) is what ``camera.frame`` frames for; the
+    window may update it on resize (the default, 16:9, frames the same as
+    any aspect >= 1).  ``viewport_height`` (pixels, the unit of the drag
+    deltas) scales the ``camera.pan`` drag.  :meth:`set_viewport` sets both.
     """
 
     STAGE = stages.CONTROL

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from components.view import input_state
-from components.view.input_state import CTRL_PREFIX, InputState
+from components.view.input_state import CTRL_PREFIX
 from game.ui import bindings, camera_math
 from game.ui.bindings import BINDINGS
 
@@ -273,9 +273,57 @@ def test_every_key_binding_has_an_effect(action):
         viewer.close()
 
 
+class _FakeWindow:
+    """What ViewerWindow uses of a pyglet window (no window is opened)."""
+
+    width, height = 800, 600
+
+    def __init__(self):
+        self.closes = 0
+
+    def push_handlers(self, handler):
+        pass
+
+    def get_framebuffer_size(self):
+        return self.width, self.height
+
+    def close(self):
+        self.closes += 1
+
+
+def _symbols(names):
+    """pyglet key symbols whose name (game/app/keymap.py) is one of ``names``."""
+    from game.app import keymap
+    from pyglet.window import key
+    values = {getattr(key, attr) for attr in dir(key) if isinstance(getattr(key, attr), int)}
+    return sorted(symbol for symbol in values if keymap.key_name(symbol) in names)
+
+
 def test_the_quit_key_is_the_windows():
-    source = (ROOT / "game" / "app" / "window.py").read_text()
-    assert 'bindings.keys_for("app.quit")' in source and "name in QUIT_KEYS" in source
+    """The window closes on ``app.quit`` (Esc), except while the clip list is
+    open: then the key goes to the list (``list.close``), which it closes."""
+    from game.app import screenshot
+    screenshot._headless_pyglet()
+    from game.app.window import ViewerWindow
+    quit_keys = bindings.keys_for("app.quit")
+    symbols = _symbols(quit_keys)
+    assert symbols
+    viewer = _viewer()
+    try:
+        window = _FakeWindow()
+        handlers = ViewerWindow(window, viewer, renderer=None)
+        ui = viewer.ui
+        for symbol in symbols:
+            ui.clip_list.open(0, ui.list_layout.visible)
+            handlers.on_key_press(symbol, 0)
+            assert window.closes == 0 and viewer.input.pressed == list(quit_keys)
+            viewer.step_once(0.0)
+            assert not ui.clip_list.is_open and window.closes == 0
+        for count, symbol in enumerate(symbols, 1):
+            handlers.on_key_press(symbol, 0)
+            assert window.closes == count and viewer.input.pressed == []
+    finally:
+        viewer.close()
 
 
 def _drag(viewer, button, dx, dy):
@@ -283,6 +331,25 @@ def _drag(viewer, button, dx, dy):
     viewer.input.mouse_drag({button}, 400.0 + dx, 300.0 + dy, dx, dy)
     viewer.step_once(1 / 60)
     viewer.input.mouse_release(button, 400.0 + dx, 300.0 + dy)
+
+
+def _lonely_joint(viewer):
+    """(x, y, position among the visible joints) of a visible joint of the
+    first character, on screen and more than two pick radii from every other
+    visible joint (so a click there can only mean it); not the selected one."""
+    from game.ui import picking
+    layout, cam = viewer.ui.layout, viewer.camera
+    view_proj = camera_math.projection_matrix(cam, layout.width / layout.height) @ camera_math.view_matrix(cam)
+    visible = viewer.model.skeleton.visible_indices()
+    pixels = camera_math.project(view_proj, viewer.ui.group().world[0, visible, :3, 3], layout.width,
+                                 layout.height)[:, :2]
+    for k in range(1, len(visible)):
+        x, y = pixels[k]
+        others = np.delete(pixels, k, axis=0)
+        if 0 < x < layout.width and 0 < y < layout.height and \
+                np.hypot(*(others - pixels[k]).T).min() > 2 * picking.RADIUS_PIXELS:
+            return float(x), float(y), k
+    pytest.fail("no joint stands alone on screen")
 
 
 def _mouse_effect(viewer, action):
@@ -304,10 +371,15 @@ def _mouse_effect(viewer, action):
             _drag(viewer, button, 40.0, 10.0)
         return before, (cam.yaw, tuple(cam.target), cam.distance)
     if action == "select.pick":
-        state = InputState()
-        state.mouse_press(button, 10.0, 20.0)
-        state.mouse_release(button, 10.0, 20.0)
-        return [], state.clicks
+        x, y, picked = _lonely_joint(viewer)
+        before = (viewer.overlays.selected, ui.user_selected, ui.inspector_shown)
+        assert before == (0, False, False) and picked != 0
+        viewer.input.mouse_press(button, x, y)
+        viewer.input.mouse_release(button, x, y)
+        viewer.step_once(0.0)
+        after = (viewer.overlays.selected, ui.user_selected, ui.inspector_shown)
+        assert after == (picked, True, True)
+        return before, after
     playback = viewer.playback()
     before = (playback.seconds, ui.clip_list.is_open)
     if action == "timeline.jump":

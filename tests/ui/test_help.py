@@ -83,3 +83,17 @@ def test_the_controls_table_is_markdown_with_one_row_per_line():
     assert len(lines) == 2 + len(bindings.rows())
     assert all(line.startswith("| ") and line.endswith(" |") and line.count(" | ") == 1
                for line in lines[2:])
+
+
+def test_numbers_in_the_texts_are_the_codes():
+    """The help names the speed step, the crossfade lengths and the crowd step
+    the code uses (game/anim/clock.py, game/anim/crossfade.py, bindings.CROWD_STEP)."""
+    from game.anim import clock, crossfade
+    assert bindings.binding("playback.faster").doc == \
+        f"speed up / down in steps of {clock.SPEED_STEP:g}x, through zero to reverse"
+    assert bindings.binding("clip.crossfade").help == \
+        "crossfade length: " + ", ".join(f"{s:g}" + (" (cut)" if s == 0 else "") for s in crossfade.CYCLE) + " s"
+    assert bindings.binding("app.crowd_add").help == f"remove / add {bindings.CROWD_STEP} characters (a crowd)"
+    lines = dict(HELP)                                   # and they read as they always did
+    assert lines["O"] == "crossfade length: 0 (cut), 0.1, 0.25, 0.5, 1 s"
+    assert lines[", / ."] == "remove / add 10 characters (a crowd)"
