@@ -184,7 +184,7 @@ class PlaybackResult:
 
 def playback_soak(path: str, minutes: float, pose_every: int = 60, progress=None) -> PlaybackResult:
     """``minutes`` of simulated playback at speed 1.0 in loop mode (see the module doc)."""
-    from game.anim.clock import frame_number
+    from game.anim.frame_grid import frame_number
     from game.app.viewer import STEP, Viewer
     ticks = int(round(minutes * TICKS_PER_MINUTE))
     viewer = Viewer(path, synchronous=True)
@@ -264,7 +264,7 @@ class ReverseResult:
 
 def reverse_soak(path: str, minutes: float, pose_every: int = 60) -> ReverseResult:
     """Speed -1.25 through the keys, L/END/HOME on a schedule; range invariants every tick."""
-    from game.anim.clock import frame_number
+    from game.anim.frame_grid import frame_number
     from game.app.viewer import STEP, Viewer
     ticks = int(round(minutes * TICKS_PER_MINUTE))
     viewer = Viewer(path, synchronous=True)

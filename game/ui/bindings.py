@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 from components.view import input_state
 from components.view.input_state import CTRL_PREFIX
-from game.anim import clock, crossfade
+from game.anim import crossfade, frame_grid
 
 SECTIONS = ("camera", "playback", "clips", "selection", "overlays", "file")
 DEVICES = ("key", "mouse", "drop")
@@ -119,7 +119,7 @@ _ROWS = (
     ("playback", "", "one frame back / forward (while paused)", None,
      (("playback.frame_back", "LEFT"), ("playback.frame_forward", "RIGHT"))),
     ("playback", "", "speed up / down (through zero to reverse)",
-     f"speed up / down in steps of {clock.SPEED_STEP:g}x, through zero to reverse",
+     f"speed up / down in steps of {frame_grid.SPEED_STEP:g}x, through zero to reverse",
      (("playback.faster", ("UP", "PLUS")), ("playback.slower", ("DOWN", "MINUS")))),
     ("playback", "", "jump to the start / end of the clip", None,
      (("playback.start", "HOME"), ("playback.end", "END"))),

@@ -10,7 +10,7 @@ the help key.  ``game.app.viewer.Viewer.hud_text`` gathers the values.
 from __future__ import annotations
 
 from components.character.playback import Playback
-from game.anim import clock
+from game.anim import frame_grid
 from game.core.model import Model
 from game.ui import bindings
 
@@ -21,7 +21,7 @@ def playback_line(playback: Playback, model: Model, library) -> str:
     playing / paused.  ``library``: the character's clip library (its
     ``frame_seconds`` per clip index)."""
     frame_seconds = library.frame_seconds[playback.clip]
-    frame = clock.frame_number(playback.seconds, frame_seconds)
+    frame = frame_grid.frame_number(playback.seconds, frame_seconds)
     if playback.rest:
         clip = "bind (rest) pose"
     else:

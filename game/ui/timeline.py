@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.anim.clock import frame_number
+from game.anim.frame_grid import frame_number
 from game.core import topology
 from game.core.model import KINDS, Clip, Model, Skeleton
 from game.ui import bindings
@@ -118,7 +118,7 @@ class TimelineLayout:
 
 def frame_label(seconds: float, duration: float, frame_seconds: float) -> str:
     """``"frame 123 / 2751   1.025 / 22.925 s"``: the frame shown at
-    ``seconds`` (:func:`game.anim.clock.frame_number`, the library's
+    ``seconds`` (:func:`game.anim.frame_grid.frame_number`, the library's
     ``frame_seconds[clip]``) and the last frame, then the times in seconds."""
     frame, last = frame_number(seconds, frame_seconds), frame_number(duration, frame_seconds)
     return f"frame {frame} / {last}   {seconds:.3f} / {duration:.3f} s"

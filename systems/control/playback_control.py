@@ -21,7 +21,7 @@ trigger what is the binding table's (game/ui/bindings.py, read into
 ``playback.faster`` / ``playback.slower``
     speed +/- ``SPEED_STEP`` (0.25x), kept a multiple of it and clamped to
     [-``SPEED_LIMIT``, ``SPEED_LIMIT``] ([-8, 8]) by
-    :func:`game.anim.clock.step_speed`, where both constants live (no float
+    :func:`game.anim.frame_grid.step_speed`, where both constants live (no float
     drift; an off-grid speed snaps to the grid on the first press).  Going
     through 0 to negative speeds plays backwards.
 ``playback.start`` / ``playback.end``
@@ -54,7 +54,7 @@ import esper
 
 from components.character.playback import Playback
 from components.view.input_state import InputState
-from game.anim.clock import SPEED_STEP, step_frame, step_speed
+from game.anim.frame_grid import SPEED_STEP, step_frame, step_speed
 from game.ui import bindings
 from systems import stages
 

@@ -13,7 +13,7 @@ import tracemalloc
 
 import pytest
 
-from game.anim.clock import frame_number
+from game.anim.frame_grid import frame_number
 from game.app.viewer import STEP, Viewer
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -293,8 +293,9 @@ class _FakeWindow:
 
 def _symbols(names):
     """pyglet key symbols whose name (game/app/keymap.py) is one of ``names``."""
-    from game.app import keymap
     from pyglet.window import key
+
+    from game.app import keymap
     values = {getattr(key, attr) for attr in dir(key) if isinstance(getattr(key, attr), int)}
     return sorted(symbol for symbol in values if keymap.key_name(symbol) in names)
 

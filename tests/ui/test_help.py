@@ -88,9 +88,9 @@ def test_the_controls_table_is_markdown_with_one_row_per_line():
 def test_numbers_in_the_texts_are_the_codes():
     """The help names the speed step, the crossfade lengths and the crowd step
     the code uses (game/anim/clock.py, game/anim/crossfade.py, bindings.CROWD_STEP)."""
-    from game.anim import clock, crossfade
+    from game.anim import crossfade, frame_grid
     assert bindings.binding("playback.faster").doc == \
-        f"speed up / down in steps of {clock.SPEED_STEP:g}x, through zero to reverse"
+        f"speed up / down in steps of {frame_grid.SPEED_STEP:g}x, through zero to reverse"
     assert bindings.binding("clip.crossfade").help == \
         "crossfade length: " + ", ".join(f"{s:g}" + (" (cut)" if s == 0 else "") for s in crossfade.CYCLE) + " s"
     assert bindings.binding("app.crowd_add").help == f"remove / add {bindings.CROWD_STEP} characters (a crowd)"

@@ -233,7 +233,7 @@ def test_aligned_and_per_track_kernels_agree_on_the_cmu_clip():
     import os
 
     from game.io.load import load_model
-    model = load_model(os.path.join(os.path.dirname(__file__), "..", "..", "assets", "models", "01_01.bvh"))
+    model = load_model(os.path.join(os.path.dirname(__file__), "..", "..", "..", "assets", "models", "01_01.bvh"))
     library = ClipLibrary(model)
     tracks_t, tracks_q, _ = library.animated[0]
     assert tracks_q.frames is not None and tracks_q.packed is None
@@ -259,7 +259,7 @@ def test_at_key_times_the_kernels_return_the_keys_as_stored():
     import os
 
     from game.io.load import load_model
-    model = load_model(os.path.join(os.path.dirname(__file__), "..", "..", "assets", "models", "01_01.bvh"))
+    model = load_model(os.path.join(os.path.dirname(__file__), "..", "..", "..", "assets", "models", "01_01.bvh"))
     library = ClipLibrary(model)
     tracks = library.animated[0][1]
     seconds = tracks.times[tracks.start[0] + 1:tracks.hi[0] + 1].copy()     # interior keys

@@ -6,7 +6,7 @@ group that way), dropped and released when its group leaves the store, and
 nothing hung on the groups.  An id collision is made deterministic by
 replacing ``id`` inside the render modules (no waiting for the allocator to
 reuse an address).  The first tests need no GL; the last ones draw offscreen
-(pyglet + EGL + Mesa, as tests/systems/test_render_offscreen.py).
+(pyglet + EGL + Mesa, as tests/systems/render/test_render_offscreen.py).
 """
 import builtins
 import os
@@ -18,7 +18,7 @@ import pytest
 
 from systems.render.per_group import PerGroup
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 FBX = os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx")
 SIZE = (320, 240)
 

@@ -1,6 +1,6 @@
 """Timeline, inspector and clip list drawn offscreen (pyglet + EGL + Mesa), pixels read back.
 
-Like tests/systems/test_render_offscreen.py these fail (not skip) without an OpenGL
+Like tests/systems/render/test_render_offscreen.py these fail (not skip) without an OpenGL
 context: ./test.sh installs Mesa's EGL and software driver.
 """
 import numpy as np

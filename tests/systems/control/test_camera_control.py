@@ -22,7 +22,7 @@ from systems import stages
 from systems.control import camera_control
 from systems.control.camera_control import CameraControlSystem
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 START = [1.0, 2.0, 3.0]
 _worlds = itertools.count()
 

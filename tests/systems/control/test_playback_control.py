@@ -16,8 +16,8 @@ import pytest
 
 from components.character.playback import Playback
 from components.view.input_state import InputState
-from game.anim import clock
-from game.anim.clock import frame_number
+from game.anim import frame_grid
+from game.anim.frame_grid import frame_number
 from game.core.model import Clip
 from systems import stages
 from systems.control import playback_control
@@ -512,14 +512,14 @@ def test_module_does_not_import_pyglet_or_gl():
 
 
 def test_pure_helpers():
-    step = clock.step_frame
+    step = frame_grid.step_frame
     assert step(0.5, 0.25, 1.0, True, +1) == 0.75
     assert step(0.0, 0.25, 0.0, True, +1) == 0.0          # zero-length clip
     assert step(0.0, 0.25, 1.0, False, -1) == 0.0
-    assert clock.step_speed(7.9, 0.25) == 8.0
-    assert clock.step_speed(-0.25, 0.25) == 0.0
-    assert clock.step_speed(0.3, 0.0) == 0.25                 # off the grid: snaps
-    assert clock.step_speed(-8.0, -0.25) == -8.0              # clamped
-    assert (clock.SPEED_STEP, clock.SPEED_LIMIT) == (0.25, 8.0)
+    assert frame_grid.step_speed(7.9, 0.25) == 8.0
+    assert frame_grid.step_speed(-0.25, 0.25) == 0.0
+    assert frame_grid.step_speed(0.3, 0.0) == 0.25                 # off the grid: snaps
+    assert frame_grid.step_speed(-8.0, -0.25) == -8.0              # clamped
+    assert (frame_grid.SPEED_STEP, frame_grid.SPEED_LIMIT) == (0.25, 8.0)
     assert playback_control.SPEED_STEPS == {"playback.faster": 0.25, "playback.slower": -0.25}
     assert np.isclose(step(1.0, 1 / 30, 1.0, True, -1), 29 / 30)

@@ -3,7 +3,7 @@ read back): a Viewer's ``ui`` passed to ``RenderSystem.draw`` shows the
 timeline's playhead, the inspector panel, the clip list, the motion trail
 and the selected joint's colour; ``main.py --screenshot --select`` too.
 
-Like tests/systems/test_render_offscreen.py these fail (not skip) without an OpenGL
+Like tests/systems/render/test_render_offscreen.py these fail (not skip) without an OpenGL
 context: ./test.sh installs Mesa's EGL and software driver.  Image row 0 is
 the bottom of the framebuffer (y = 0, as the layouts count).
 """
@@ -16,7 +16,7 @@ import pytest
 
 from game.ui import camera_math
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")
 MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips
 SIZE = (640, 480)
