@@ -262,6 +262,58 @@ class ReverseResult:
     max_error: float = 0.0
 
 
+def _press_scheduled(viewer, tick: int, presses: dict, start: float, duration: float) -> tuple[bool, float]:
+    """Press this tick's keys from SCHEDULE, counting them in ``presses``; whether any was pressed
+    and the time right after them (``start`` unless END or HOME moved it)."""
+    pressed = False
+    for key, period in SCHEDULE:
+        if tick % period == 0:
+            viewer.input.press(key)
+            presses[key] += 1
+            pressed = True
+            start = {"END": duration, "HOME": 0.0}.get(key, start)
+    return pressed, start
+
+
+def _check_reverse_tick(result: ReverseResult, tick: int, group, row: int, seconds: float, loop: bool,
+                        previous: float, duration: float, pose_every: int) -> None:
+    """The per-tick invariants: speed and playing kept, time in range, loop/clamp counts, and
+    every ``pose_every`` ticks a finite pose."""
+    if tick == 1:
+        result.speed = float(group.speed[row])
+    if float(group.speed[row]) != REVERSE_SPEED or not bool(group.playing[row]):
+        result.bad_state += 1
+    inside = (0.0 <= seconds < duration) if loop else (0.0 <= seconds <= duration)
+    if not inside:
+        result.out_of_range += 1
+        if result.first_out_of_range is None:
+            result.first_out_of_range = (tick, seconds, loop)
+    if loop:
+        result.loop_ticks += 1
+        result.wraps += seconds > previous + 0.5 * duration
+    else:
+        result.clamp_ticks += 1
+        result.held_at_zero += seconds == 0.0
+    if tick % pose_every == 0:
+        result.pose_checks += 1
+        if not bool(math.isfinite(group.world[row].sum())):
+            result.nan_poses += 1
+
+
+def _expected_reverse(moved: float, loop: bool, seconds: float, duration: float) -> tuple[float, float]:
+    """The unbounded time ``moved`` wrapped (loop) or clamped into the clip, and its distance
+    from ``seconds`` (around the loop when looping)."""
+    if loop:
+        expected = moved % duration
+        expected = 0.0 if expected >= duration else expected
+        error = abs(seconds - expected)
+        error = min(error, duration - error)
+    else:
+        expected = min(max(moved, 0.0), duration)
+        error = abs(seconds - expected)
+    return expected, error
+
+
 def reverse_soak(path: str, minutes: float, pose_every: int = 60) -> ReverseResult:
     """Speed -1.25 through the keys, L/END/HOME on a schedule; range invariants every tick."""
     from game.anim.frame_grid import frame_number
@@ -281,50 +333,19 @@ def reverse_soak(path: str, minutes: float, pose_every: int = 60) -> ReverseResu
         previous = playback.seconds
         for tick in range(1, ticks + 1):
             # the time right after this tick's keys, before its first step
-            pressed, start = tick == 1, previous
-            for key, period in SCHEDULE:
-                if tick % period == 0:
-                    viewer.input.press(key)
-                    result.presses[key] += 1
-                    pressed = True
-                    start = {"END": duration, "HOME": 0.0}.get(key, start)
-            if pressed:
+            pressed, start = _press_scheduled(viewer, tick, result.presses, previous, duration)
+            if pressed or tick == 1:
                 anchor_seconds, anchor_steps = start, steps
             steps += viewer.tick(TICK)
             seconds = float(group.seconds[row])
             loop = bool(group.loop[row])
-            if tick == 1:
-                result.speed = float(group.speed[row])
-            if float(group.speed[row]) != REVERSE_SPEED or not bool(group.playing[row]):
-                result.bad_state += 1
-            inside = (0.0 <= seconds < duration) if loop else (0.0 <= seconds <= duration)
-            if not inside:
-                result.out_of_range += 1
-                if result.first_out_of_range is None:
-                    result.first_out_of_range = (tick, seconds, loop)
-            if loop:
-                result.loop_ticks += 1
-                result.wraps += seconds > previous + 0.5 * duration
-            else:
-                result.clamp_ticks += 1
-                result.held_at_zero += seconds == 0.0
+            _check_reverse_tick(result, tick, group, row, seconds, loop, previous, duration, pose_every)
             previous = seconds
             moved = anchor_seconds + (steps - anchor_steps) * (STEP * REVERSE_SPEED)
-            if loop:
-                expected = moved % duration
-                expected = 0.0 if expected >= duration else expected
-                error = abs(seconds - expected)
-                error = min(error, duration - error)
-            else:
-                expected = min(max(moved, 0.0), duration)
-                error = abs(seconds - expected)
+            expected, error = _expected_reverse(moved, loop, seconds, duration)
             result.max_error = max(result.max_error, error)
             if frame_number(seconds, frame_seconds) != frame_number(expected, frame_seconds):
                 result.mismatches += 1
-            if tick % pose_every == 0:
-                result.pose_checks += 1
-                if not bool(math.isfinite(group.world[row].sum())):
-                    result.nan_poses += 1
         result.ticks = ticks
         return result
     finally:

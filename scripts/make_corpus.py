@@ -170,70 +170,88 @@ def original_entries(models_dir: str = MODELS_DIR) -> list[dict]:
 
 # -- mutations ---------------------------------------------------------------
 
+def _truncate(data: bytes, index: int, rng: random.Random) -> tuple[bytes, str]:
+    """A prefix of ``data``: index 0 cuts within the first 64 bytes (magic numbers, headers),
+    index 1 within the first KiB, later indices anywhere."""
+    size = len(data)
+    if index == 0 or size <= 64:
+        cut = rng.randint(1, min(64, max(1, size - 1)))
+    elif index == 1 or size <= HEADER_BYTES:
+        cut = rng.randint(65, min(HEADER_BYTES, size - 1)) if size > 65 else rng.randint(1, size - 1)
+    else:
+        cut = rng.randint(1, size - 1)
+    return data[:cut], f"cut at byte {cut} of {size}"
+
+
+def _byteflip(data: bytes, index: int, rng: random.Random) -> tuple[bytes, str]:
+    """1 .. 128 bytes (log-uniform) replaced by different values, half of them in the header."""
+    size = len(data)
+    buf = bytearray(data)
+    count = min(size, int(2 ** rng.uniform(0, 7)))          # 1 .. 128, log-uniform
+    positions = set()
+    for _ in range(count):
+        if size > HEADER_BYTES and rng.random() < 0.5:
+            positions.add(rng.randrange(HEADER_BYTES))
+        else:
+            positions.add(rng.randrange(size))
+    for pos in sorted(positions):
+        buf[pos] = (buf[pos] + rng.randint(1, 255)) % 256     # always a different value
+    return bytes(buf), f"{len(positions)} bytes replaced"
+
+
+def _numbers(data: bytes, index: int, rng: random.Random) -> tuple[bytes, str]:
+    """Numbers in the text replaced by hostile ones, half of them among the first 200."""
+    matches = list(_NUMBER.finditer(data))
+    if not matches:
+        return data + b" 1e308", "no numbers; appended 1e308"
+    count = min(len(matches), rng.choice((1, 2, 3, 5, 10, 30, 100)))
+    head = min(len(matches), 200)          # the first numbers: versions, counts, sizes
+    chosen = set()
+    for _ in range(count):
+        chosen.add(rng.randrange(head) if rng.random() < 0.5 else rng.randrange(len(matches)))
+    out, last = [], 0
+    for i in sorted(chosen):
+        m = matches[i]
+        out += [data[last:m.start()], rng.choice(HOSTILE_NUMBERS).encode()]
+        last = m.end()
+    out.append(data[last:])
+    return b"".join(out), f"{len(chosen)} numbers replaced"
+
+
+def _tokens(data: bytes, index: int, rng: random.Random) -> tuple[bytes, str]:
+    """1 .. 8 extra tokens inserted at whitespace, preferably near the start."""
+    gaps = [m.start() for m in _TOKEN_GAP.finditer(data[:HEADER_BYTES * 16])]
+    gaps_all = None
+    count = rng.randint(1, 8)
+    inserts = []
+    for _ in range(count):
+        if gaps and rng.random() < 0.6:
+            pos = rng.choice(gaps)
+        else:
+            if gaps_all is None:
+                gaps_all = [m.start() for m in _TOKEN_GAP.finditer(data)] or [len(data)]
+            pos = rng.choice(gaps_all)
+        token = rng.choice(EXTRA_TOKENS).encode("latin-1") * rng.choice((1, 1, 1, 2, 16))
+        inserts.append((pos, b" " + token + b" "))
+    inserts.sort(key=lambda item: item[0])
+    out, last = [], 0
+    for pos, token in inserts:
+        out += [data[last:pos], token]
+        last = pos
+    out.append(data[last:])
+    return b"".join(out), f"{len(inserts)} tokens inserted"
+
+
+_MUTATIONS = {"truncate": _truncate, "byteflip": _byteflip, "numbers": _numbers, "tokens": _tokens}
+
+
 def mutate(data: bytes, kind: str, index: int, seed: int) -> tuple[bytes, str]:
     """The mutant's bytes and a short description of what was done."""
     rng = random.Random(seed)
-    size = len(data)
-    if kind == "truncate":
-        # index 0: within the first 64 bytes (magic numbers, headers);
-        # index 1: within the first KiB; later: anywhere.
-        if index == 0 or size <= 64:
-            cut = rng.randint(1, min(64, max(1, size - 1)))
-        elif index == 1 or size <= HEADER_BYTES:
-            cut = rng.randint(65, min(HEADER_BYTES, size - 1)) if size > 65 else rng.randint(1, size - 1)
-        else:
-            cut = rng.randint(1, size - 1)
-        return data[:cut], f"cut at byte {cut} of {size}"
-    if kind == "byteflip":
-        buf = bytearray(data)
-        count = min(size, int(2 ** rng.uniform(0, 7)))          # 1 .. 128, log-uniform
-        positions = set()
-        for _ in range(count):
-            if size > HEADER_BYTES and rng.random() < 0.5:
-                positions.add(rng.randrange(HEADER_BYTES))
-            else:
-                positions.add(rng.randrange(size))
-        for pos in sorted(positions):
-            buf[pos] = (buf[pos] + rng.randint(1, 255)) % 256     # always a different value
-        return bytes(buf), f"{len(positions)} bytes replaced"
-    if kind == "numbers":
-        matches = list(_NUMBER.finditer(data))
-        if not matches:
-            return data + b" 1e308", "no numbers; appended 1e308"
-        count = min(len(matches), rng.choice((1, 2, 3, 5, 10, 30, 100)))
-        head = min(len(matches), 200)          # the first numbers: versions, counts, sizes
-        chosen = set()
-        for _ in range(count):
-            chosen.add(rng.randrange(head) if rng.random() < 0.5 else rng.randrange(len(matches)))
-        out, last = [], 0
-        for i in sorted(chosen):
-            m = matches[i]
-            out += [data[last:m.start()], rng.choice(HOSTILE_NUMBERS).encode()]
-            last = m.end()
-        out.append(data[last:])
-        return b"".join(out), f"{len(chosen)} numbers replaced"
-    if kind == "tokens":
-        gaps = [m.start() for m in _TOKEN_GAP.finditer(data[:HEADER_BYTES * 16])]
-        gaps_all = None
-        count = rng.randint(1, 8)
-        inserts = []
-        for _ in range(count):
-            if gaps and rng.random() < 0.6:
-                pos = rng.choice(gaps)
-            else:
-                if gaps_all is None:
-                    gaps_all = [m.start() for m in _TOKEN_GAP.finditer(data)] or [size]
-                pos = rng.choice(gaps_all)
-            token = rng.choice(EXTRA_TOKENS).encode("latin-1") * rng.choice((1, 1, 1, 2, 16))
-            inserts.append((pos, b" " + token + b" "))
-        inserts.sort(key=lambda item: item[0])
-        out, last = [], 0
-        for pos, token in inserts:
-            out += [data[last:pos], token]
-            last = pos
-        out.append(data[last:])
-        return b"".join(out), f"{len(inserts)} tokens inserted"
-    raise ValueError(f"unknown mutation kind {kind!r}")
+    step = _MUTATIONS.get(kind)
+    if step is None:
+        raise ValueError(f"unknown mutation kind {kind!r}")
+    return step(data, index, rng)
 
 
 # -- companion files ---------------------------------------------------------

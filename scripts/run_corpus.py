@@ -233,7 +233,7 @@ def report(results: list[Result], elapsed: float, out=sys.stdout) -> None:
     print(f"\nelapsed: {elapsed:.1f} s", file=out)
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="run_corpus.py", description=__doc__.split("\n\n")[0])
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--corpus-manifest", metavar="FILE", help="manifest written by make_corpus.py")
@@ -256,13 +256,11 @@ def main(argv: list[str] | None = None) -> int:
                         help="main.py to run, e.g. of another checkout (default %(default)s)")
     parser.add_argument("--report", metavar="OUT.jsonl", help="write every result as JSON lines")
     parser.add_argument("-v", "--verbose", action="store_true", help="print every result as it finishes")
-    args = parser.parse_args(argv)
-    if args.timeout <= 0 or args.jobs < 1 or (args.sample is not None and args.sample < 1):
-        parser.error("--timeout must be > 0, --jobs and --sample >= 1")
+    return parser
 
-    started = time.monotonic()
-    print("command: " + shlex.join([sys.executable, *sys.argv]) if argv is None
-          else "command: run_corpus.py " + shlex.join(argv))
+
+def _load_entries(args: argparse.Namespace) -> list[dict]:
+    """The manifest's entries (generating the corpus unless one was given), sampled if asked."""
     if args.corpus_manifest:
         entries = make_corpus.read_manifest(args.corpus_manifest)
         print(f"corpus: {args.corpus_manifest} ({len(entries)} files)")
@@ -273,24 +271,46 @@ def main(argv: list[str] | None = None) -> int:
     if args.sample:
         entries = sample(entries, args.sample, args.seed)
         print(f"sample: {len(entries)} files (seed {args.seed})")
-    print(f"each file: {shlex.join(command('FILE', args.python, args.main))}  (timeout {args.timeout:g} s, "
-          f"{args.jobs} jobs)", flush=True)
+    return entries
 
+
+def _progress_printer(verbose: bool, total: int):
+    """A callback for run_many: crashes and hangs (every result if verbose), else every 100th."""
     done = [0]
 
     def progress(result: Result) -> None:
         done[0] += 1
-        if args.verbose or result.category in (CRASH, HANG):
-            print(f"[{done[0]}/{len(entries)}] {result.category}: {_describe(result)} "
+        if verbose or result.category in (CRASH, HANG):
+            print(f"[{done[0]}/{total}] {result.category}: {_describe(result)} "
                   f"({result.reason}, {result.elapsed:.1f} s)", flush=True)
         elif done[0] % 100 == 0:
-            print(f"[{done[0]}/{len(entries)}] ...", flush=True)
+            print(f"[{done[0]}/{total}] ...", flush=True)
 
+    return progress
+
+
+def _write_report(path: str, results: list[Result]) -> None:
+    with open(path, "w", encoding="utf-8") as f:
+        for r in results:
+            f.write(json.dumps(asdict(r)) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.timeout <= 0 or args.jobs < 1 or (args.sample is not None and args.sample < 1):
+        parser.error("--timeout must be > 0, --jobs and --sample >= 1")
+
+    started = time.monotonic()
+    print("command: " + shlex.join([sys.executable, *sys.argv]) if argv is None
+          else "command: run_corpus.py " + shlex.join(argv))
+    entries = _load_entries(args)
+    print(f"each file: {shlex.join(command('FILE', args.python, args.main))}  (timeout {args.timeout:g} s, "
+          f"{args.jobs} jobs)", flush=True)
+    progress = _progress_printer(args.verbose, len(entries))
     results = run_many(entries, args.timeout, args.jobs, args.python, progress, args.main)
     if args.report:
-        with open(args.report, "w", encoding="utf-8") as f:
-            for r in results:
-                f.write(json.dumps(asdict(r)) + "\n")
+        _write_report(args.report, results)
     report(results, time.monotonic() - started)
     counts = tally(results)
     return 1 if counts[CRASH] or counts[HANG] else 0
