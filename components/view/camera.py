@@ -45,6 +45,7 @@ class Camera:
     home_yaw: float = 0.0
     home_pitch: float = 0.0
     bounds_low: np.ndarray | None = None    # what F frames: the animated skeleton's bounds
+    frame_yaw: float = 0.0                  # ... and the yaw it frames them from (the model's start view)
     bounds_high: np.ndarray | None = None
     # --- orbit and follow
     mode: str = "fly"                                     # one of MODES

@@ -21,13 +21,18 @@ def describe(model: Model) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _count(n: int, noun: str) -> str:
+    """``"1 end site"``, ``"2 end sites"``, ``"0 end sites"``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def _joint_lines(model: Model) -> list[str]:
     skeleton = model.skeleton
     visible = skeleton.visible_indices()
     hidden = int(skeleton.hidden.sum())
     ends = int(np.count_nonzero(skeleton.end_site & ~skeleton.hidden))
-    head = f"joints: {len(visible)} ({ends} end sites"
-    head += f", {hidden} hidden FBX helper nodes folded into their joints)" if hidden else ")"
+    head = f"joints: {len(visible)} ({_count(ends, 'end site')}"
+    head += f", {_count(hidden, 'hidden FBX helper node')} folded into their joints)" if hidden else ")"
     lines = [head]
     children = topology.VisibleTree(skeleton.parents, skeleton.hidden).children
     stack = [(j, 1) for j in reversed(children.get(-1, []))]
@@ -64,7 +69,7 @@ def flip_lines(model: Model, table: diagnostics.FlipTable) -> list[str]:
     sign, jump = table.of_kind("sign"), table.of_kind("jump")
     joints = len(np.unique(table.joints))
     lines = [f"      rotation flips: {len(sign)} sign (consecutive keys q, -q), {len(jump)} jumps "
-             f"(> {table.jump_degrees:g} deg between consecutive keys) in {joints} joints"]
+             f"({_jump_rule(table)}) in {joints} joints"]
     names = model.skeleton.names
     width = min(max(len(names[j]) for j in table.joints), NAME_WIDTH)
     for joint in np.unique(table.joints):
@@ -74,6 +79,12 @@ def flip_lines(model: Model, table: diagnostics.FlipTable) -> list[str]:
                 lines.append(f"        {names[joint]:<{width}} {kind} {len(mine):>6} at "
                              f"{_times(mine.times)} s (largest {mine.degrees.max():.1f} deg)")
     return lines
+
+
+def _jump_rule(table: diagnostics.FlipTable) -> str:
+    """What counts as a jump, in words (the rule of game.analysis.diagnostics)."""
+    return (f"keys turning > {table.jump_factor:g}x the joint's nearby median speed "
+            f"and > {table.jump_factor * table.jump_floor:g} deg/s")
 
 
 def _times(seconds: np.ndarray) -> str:
@@ -114,8 +125,8 @@ def _warning_lines(model: Model, flips: list[diagnostics.FlipTable]) -> list[str
             warnings.append(f"clip '{clip.name}': consecutive rotation keys with opposite signs "
                             f"(shortest-path slerp handles them): {_counted(skeleton.names, sign)}")
         if jump:
-            warnings.append(f"clip '{clip.name}': rotation jumps over {table.jump_degrees:g} deg "
-                            f"between consecutive keys: {_counted(skeleton.names, jump)}")
+            warnings.append(f"clip '{clip.name}': rotation jumps ({_jump_rule(table)}): "
+                            f"{_counted(skeleton.names, jump)}")
     still = diagnostics.unanimated_joints(model)
     if model.clips and still:
         names = [skeleton.names[j] for j in still]

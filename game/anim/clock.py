@@ -3,17 +3,18 @@ frame and speed grids are in :mod:`game.anim.frame_grid`).
 
 Times are **seconds** of clip time (float64, so long sessions do not
 drift).  :func:`advance` has a compiled twin
-(:func:`game.anim.kernels.advance`) that gives the same results bit for bit.
+(:func:`game.anim.kernels.advance`) that gives the same results bit for bit;
+:mod:`game.anim.backend` says which one runs.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from game.anim import kernels
+from game.anim import backend
 from game.anim.pose_store import CharacterGroup
 
 
-def advance(group: CharacterGroup, dt: float, reference: bool = False) -> None:
+def advance(group: CharacterGroup, dt: float, reference: bool | None = None) -> None:
     """Move ``seconds`` by ``dt * speed`` for playing characters.
 
     Playing in loop mode wraps into [0, duration) (exactly ``duration``
@@ -27,12 +28,14 @@ def advance(group: CharacterGroup, dt: float, reference: bool = False) -> None:
     step (seconds, speed, clip, loop mode: keys, spawn) or it is paused, and
     every row when ``dt`` changes.
 
-    The compiled kernel does this row by row; ``reference=True`` runs the
-    numpy version (same results, tests).
+    ``reference``: None the switch of :mod:`game.anim.backend` (numpy until
+    the compiled kernel is ready), True numpy, False the compiled kernel
+    (row by row; the same results bit for bit).
     """
     rebase_all = group.clock_dt != dt
     group.clock_dt = dt
-    if not reference:
+    kernels = backend.kernels_for(reference)
+    if kernels is not None:
         kernels.advance(group.library.durations, dt, rebase_all, group.clip, group.seconds,
                         group.speed, group.playing, group.loop, group.origin, group.ticks,
                         group.written, group.anchor_speed, group.anchor_clip, group.anchor_loop)

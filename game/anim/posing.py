@@ -4,23 +4,26 @@
 uses it, so the first frame is already posed).  :func:`pose_at` poses a
 model at many clip times at once on a private group, one paused row per
 time, without esper: the framing, the motion trail and the pose export all
-use it, through the same kernels as the characters on screen.
+use it, through the same kernels as the characters on screen (the numpy
+twins until the compiled ones are ready: :mod:`game.anim.backend`).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from game.anim import propagation, sampling
+from game.anim import backend, propagation, sampling
 from game.anim.clip_library import ClipLibrary
 from game.anim.pose_store import CharacterGroup
 from game.core.model import Model
 
 
-def pose(group: CharacterGroup, rows: slice = slice(None), reference: bool = False) -> None:
-    """Write ``local_*`` and ``world`` of ``rows`` from their clip at their time
-    (``reference=True``: the numpy twins instead of the compiled kernels)."""
-    sampling.sample(group, reference, rows)
-    (propagation.propagate_numpy if reference else propagation.propagate)(group, rows)
+def pose(group: CharacterGroup, rows: slice = slice(None), reference: bool | None = None) -> None:
+    """Write ``local_*`` and ``world`` of ``rows`` from their clip at their time;
+    ``reference`` as :mod:`game.anim.backend` reads it (None: the numpy twins
+    until the compiled kernels are ready, then the kernels)."""
+    kernels = backend.kernels_for(reference)        # one choice for both halves
+    sampling.sample(group, kernels is None, rows)
+    propagation.update(group, rows, kernels is None)
 
 
 def pose_at(model: Model, clip: int, seconds, library: ClipLibrary | None = None,

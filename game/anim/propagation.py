@@ -9,13 +9,13 @@ their character crossfades (:func:`exact_rows`).
 
 :func:`propagate` runs the compiled kernel; :func:`propagate_numpy` is the
 plain numpy reference (one vectorised step per depth level), the same
-result, for the tests and the benchmark.
+result; :func:`update` runs the one :mod:`game.anim.backend` says.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from game.anim import kernels
+from game.anim import backend
 from game.anim.pose_store import CharacterGroup
 from game.core import vqs
 from game.core.topology import Levels
@@ -31,10 +31,21 @@ def exact_rows(group: CharacterGroup) -> np.ndarray:
     return np.where(fading, group.library.no_exact, group.clip)
 
 
+def update(group: CharacterGroup, rows: slice = slice(None), reference: bool | None = None) -> None:
+    """Write ``group.world[rows]``: ``reference`` None the switch of
+    :mod:`game.anim.backend` (numpy until the kernels are ready), True
+    :func:`propagate_numpy`, False :func:`propagate` (the same result)."""
+    if backend.kernels_for(reference) is None:
+        propagate_numpy(group, rows)
+    else:
+        propagate(group, rows)
+
+
 def propagate(group: CharacterGroup, rows: slice = slice(None)) -> None:
-    """Write ``group.world[rows]`` from the local transforms (compiled kernel)."""
+    """Write ``group.world[rows]`` from the local transforms (compiled kernel,
+    imported and possibly compiled on first use)."""
     skeleton = group.model.skeleton
-    kernels.propagate(exact_rows(group)[rows], group.local_t[rows], group.local_q[rows],
+    backend.require().propagate(exact_rows(group)[rows], group.local_t[rows], group.local_q[rows],
                       group.local_s[rows], skeleton.parents, skeleton.root_base,
                       group.placement[rows], group.library.exact_by_clip,
                       skeleton.rest_matrix, group.world[rows])

@@ -1,9 +1,10 @@
 """Sampling: every character's clip at its time into its local transforms
 (translations, rotations w, x, y, z, uniform scales), whole arrays at once.
 
-The compiled kernels do the work; ``reference=True`` runs the plain numpy
-sampler of :class:`~game.anim.clip_library.ClipLibrary` (same results;
-tests and the benchmark's baseline).
+The compiled kernels or the plain numpy sampler of
+:class:`~game.anim.clip_library.ClipLibrary` do the work (same results),
+as :mod:`game.anim.backend` says: ``reference=None`` the switch (numpy until
+the kernels are ready), ``True`` numpy, ``False`` the kernels.
 """
 from __future__ import annotations
 
@@ -11,18 +12,20 @@ import functools
 
 import numpy as np
 
-from game.anim import kernels
+from game.anim import backend
 from game.anim.pose_store import CharacterGroup
 
 
-def sample(group: CharacterGroup, reference: bool = False, rows: slice = slice(None)) -> None:
+def sample(group: CharacterGroup, reference: bool | None = None, rows: slice = slice(None)) -> None:
     """Write ``local_t/q/s`` of the characters in ``rows`` from their clip at their time.
 
-    The compiled kernels do the work; ``reference=True`` uses the plain
-    numpy sampler instead (same results; tests and benchmark baseline).
+    ``reference``: None the switch of :mod:`game.anim.backend` (the numpy
+    sampler until the compiled kernels are ready), True the numpy sampler,
+    False the compiled kernels (same results).
     """
     library = group.library
-    sample_into = library.sample_into if reference else functools.partial(kernels.sample_into, library)
+    kernels = backend.kernels_for(reference)
+    sample_into = library.sample_into if kernels is None else functools.partial(kernels.sample_into, library)
     clip, seconds = group.clip[rows], group.seconds[rows]
     local_t, local_q, local_s = group.local_t[rows], group.local_q[rows], group.local_s[rows]
     first = clip[0] if len(clip) else 0

@@ -123,7 +123,22 @@ def _run_window(model: str, clip, crowd: int = 1, crossfade: float = CROSSFADE_S
         from game.app import window as app  # importing pyglet.window needs the display
     except Exception as exc:
         raise DisplayError("window", f"cannot open a window ({exc}); {hint}") from exc
-    return app.run(model, clip, crowd, crossfade, select)
+    return window_errors(app.run, model, clip, crowd, crossfade, select)
+
+
+def window_errors(run, *args) -> int:
+    """``run(*args)`` (the window's loop).  An unexpected error escaping it
+    is about the window, not the model: its traceback is logged
+    (game/app/crash_log.py) and it becomes a ViewerError on "window"."""
+    try:
+        return run(*args)
+    except (ViewerError, KeyboardInterrupt):
+        raise
+    except Exception as exc:
+        if os.environ.get("VIEWER_TRACEBACK"):
+            raise
+        from game.app import crash_log
+        raise ViewerError("window", crash_log.problem("window", exc)) from None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,8 +12,8 @@ _SPECIAL = {
     key.MINUS: "MINUS", key.NUM_SUBTRACT: "MINUS",
     key.BRACKETLEFT: "BRACKETLEFT", key.BRACKETRIGHT: "BRACKETRIGHT",
     key.F1: "F1", key.ESCAPE: "ESCAPE", key.PAGEUP: "PAGEUP", key.PAGEDOWN: "PAGEDOWN",
-    key.TAB: "TAB", key.F5: "F5", key.COMMA: "COMMA", key.PERIOD: "PERIOD",
-    key.RETURN: "RETURN", key.NUM_ENTER: "RETURN",
+    key.TAB: "TAB", key.F3: "F3", key.F5: "F5", key.COMMA: "COMMA", key.PERIOD: "PERIOD",
+    key.RETURN: "RETURN", key.NUM_ENTER: "RETURN", key.BACKSPACE: "BACKSPACE",
 }
 
 

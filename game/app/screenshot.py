@@ -52,7 +52,8 @@ def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_
         playback.seconds = min(max(seconds, 0.0), playback.duration)
         viewer.step_once(0.0)
         window.switch_to()
-        renderer.draw(*window.get_framebuffer_size(), viewer.hud_text(), viewer.status, viewer.ui)
+        renderer.draw(*window.get_framebuffer_size(), viewer.hud_text(), viewer.status, viewer.ui,
+                      viewer.profile_text())
         save_color_buffer(out)
     finally:
         viewer.close()

@@ -23,11 +23,14 @@ from components.character.playback import Playback
 from components.view.camera import Camera
 from components.view.input_state import InputState
 from components.view.overlays import Overlays
+from game.anim import backend, warm
 from game.anim.clip_library import ClipLibrary
 from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
+from game.app import startup_trace
 from game.app.frame_clock import FixedStepper
+from game.app.working_state import WorkingState
 from game.app.world import World
-from game.core.errors import ModelError
+from game.core.errors import ModelError, ViewerError
 from game.core.model import Model
 from game.ui import bindings, camera_math, hud
 from game.ui.viewer_ui import ModelUi, UiContext, ViewerUi
@@ -35,11 +38,11 @@ from systems.animation import root_motion
 from systems.control import camera_control, overlay_control, playback_control, ui_input
 
 STEP = 1.0 / 120.0
-ERROR_SECONDS = 8.0     # how long a failed load's message stays over a playing model
 # the keys read per frame by _open_requested (game/ui/bindings.py)
 RELOAD_KEYS = frozenset(bindings.keys_for("app.reload"))
 CROWD_ADD_KEYS = frozenset(bindings.keys_for("app.crowd_add"))
 CROWD_REMOVE_KEYS = frozenset(bindings.keys_for("app.crowd_remove"))
+DISMISS_KEYS = frozenset(bindings.keys_for("app.dismiss"))     # read by tick: the error goes
 
 
 @dataclass
@@ -53,10 +56,29 @@ class Prepared:
     ui: ModelUi
 
 
-def prepare(path: str, clip_key=None) -> Prepared:
-    """Load, pack the clips, warm the kernels and measure the bounds (thread-safe: no esper)."""
+# how the compiled kernels come (Viewer's ``kernels``): always (compiled on
+# first use), in the background (numpy until ready), or before the first frame
+KERNEL_MODES = ("compiled", "background", "wait")
+
+
+def window_kernels(env=None) -> str:
+    """The window's kernel mode: ``VIEWER_KERNELS`` ("background", the
+    default, or "wait": the old start, the model shown once the kernels are
+    compiled); another value raises ViewerError naming the variable."""
+    value = (os.environ if env is None else env).get("VIEWER_KERNELS", "") or "background"
+    if value not in KERNEL_MODES[1:]:
+        raise ViewerError("VIEWER_KERNELS", f"'{value}' is not one of: background, wait")
+    return value
+
+
+def prepare(path: str, clip_key=None, wait_kernels: bool = False) -> Prepared:
+    """Load, pack the clips and measure the bounds (thread-safe: no esper);
+    ``wait_kernels``: first make the compiled kernels ready (compiling them
+    when numba's cache is empty: tens of seconds)."""
     from game.analysis.framing import skeleton_bounds
     from game.io.load import load_model
+    if wait_kernels:
+        warm.load()
     model = load_model(path)
     clip = model.find_clip(clip_key, source=path)
     library = ClipLibrary.for_model(model)
@@ -66,14 +88,24 @@ def prepare(path: str, clip_key=None) -> Prepared:
 
 class Viewer:
     def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1,
-                 crossfade: float = CROSSFADE_SECONDS, select: str | None = None):
-        """``select``: a joint name to select (with inspector and trail) once loaded."""
+                 crossfade: float = CROSSFADE_SECONDS, select: str | None = None,
+                 kernels: str = "compiled"):
+        """``select``: a joint name to select (with inspector and trail) once loaded.
+        ``kernels`` (KERNEL_MODES): "compiled" the characters always run the
+        compiled kernels; "background" the numpy twins until the kernels,
+        compiled in a child process from the first model shown on, are
+        ready (the window); "wait" the model is shown once they are ready."""
+        if kernels not in KERNEL_MODES:
+            raise ValueError(f"kernels: {kernels!r} is not one of {', '.join(KERNEL_MODES)}")
+        self.kernels = kernels
+        self._trace = startup_trace.StartupTrace() if startup_trace.enabled() else None
         self.path = path
         self._select = select
         self.crowd_size = max(1, int(crowd))
         self.crowd: list[int] = []           # characters beyond the first
         # float32 poses: half the memory traffic
-        self.world = World(dtype=np.float32, crossfade=max(float(crossfade), 0.0))
+        self.world = World(reference=False if kernels == "compiled" else None, dtype=np.float32,
+                           crossfade=max(float(crossfade), 0.0))
         self.input = InputState()
         self.overlays = Overlays()
         self.camera = Camera()
@@ -93,13 +125,14 @@ class Viewer:
         self.fps = 0.0
         self.render_ms = 0.0
         self.status = ""
-        self._status_age = 0.0
         self.error = None
+        self.on_error = None     # called with each error line as it is shown (the window: stderr)
         self._future = None
         self._loading_path = None
+        self._keep_state = False             # the load under way is F5's: keep the working state
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
         if synchronous:
-            self._install(prepare(path, clip_key))
+            self._install(prepare(path, clip_key, kernels == "wait"))
         else:
             self.open(path, clip_key)
 
@@ -110,11 +143,16 @@ class Viewer:
             self._future.cancel()
         self._loading_path = path
         self.status = f"loading {os.path.basename(path)} ..."
-        self._future = self._pool.submit(prepare, path, clip_key)
+        self._future = self._pool.submit(prepare, path, clip_key, self.kernels == "wait")
+        self._keep_state = False
 
     def reload(self) -> None:
-        """Load the current file again (F5)."""
+        """Load the current file again (F5), keeping the working state that
+        still applies to it (game/app/working_state.py: clip and joint by
+        name, time, speed, pause, loop, inspector, trail, camera; the crowd
+        size and the overlays stay anyway), taken when the new one is ready."""
         self.open(self.path)
+        self._keep_state = True
 
     def _add_systems(self) -> None:
         self.world.add_system(ui_input.UiInputSystem(self.ui, self.input, self.camera))
@@ -125,21 +163,45 @@ class Viewer:
         self.world.add_system(root_motion.RootMotionSystem(self.world.store, self.input))
 
     def _install(self, prepared: Prepared) -> None:
+        """Show ``prepared``: replaces the characters, frames the start view
+        (:meth:`_start_view`); after F5 the kept working state comes back."""
         self.world.activate()
+        kept = None
         if self.character is not None:
+            if self._keep_state:
+                kept = WorkingState.capture(self)
             for entity in [self.character] + self.crowd:
                 self.world.despawn(entity)
             self.world.store.groups.clear()
             self.character, self.crowd = None, []
+        self._keep_state = False
         self.model, self.library = prepared.model, prepared.library
         self._prepared = prepared
-        self.character = self.world.spawn(prepared.model, prepared.clip)
+        clip, seconds = (prepared.clip, 0.0) if kept is None else \
+            kept.spawn_args(prepared.model, prepared.library, prepared.clip)
+        self.character = self.world.spawn(prepared.model, clip, seconds=seconds)
         self.ui.install(prepared.ui)
+        self._start_view(prepared)
         self.resize_crowd(self.crowd_size)
+        if kept is not None:
+            kept.restore(self, [self.character] + self.crowd)
         self.status = ""
+        if self.kernels == "background":     # from the first model shown on (no-op after)
+            warm.start_background()
         if self._select:                     # --select: for the model it was given with
             self.select_joint(self._select)
             self._select = None
+
+    def _start_view(self, prepared: Prepared) -> None:
+        """The yaw the camera frames ``prepared`` from: its skeleton's front
+        (in its first shown pose), a little round (game/ui/camera_math.py)."""
+        from game.analysis.framing import sample_positions
+        positions = sample_positions(prepared.model, prepared.library, prepared.clip, samples=1)[0]
+        tree, names = prepared.ui.tree, prepared.model.skeleton.names      # the visible joints
+        parents = [tree.position.get(tree.parent[int(j)], -1) for j in tree.visible]
+        facing = camera_math.skeleton_facing(positions[tree.visible], [names[j] for j in tree.visible],
+                                             parents)
+        self.camera.frame_yaw = camera_math.start_yaw(facing)
 
     def resize_crowd(self, count: int) -> None:
         """Have ``count`` characters of the model on a square grid, each with
@@ -177,7 +239,7 @@ class Viewer:
         visible = [skeleton.names[j] for j in skeleton.visible_indices()]
         if name not in visible:
             self.error = ModelError(self.path, f"no joint named {name!r} to select")
-            self.status, self._status_age = f"error: {self.error}", 0.0
+            self.show_error(str(self.error))
             return
         self.overlays.selected = visible.index(name)
         self.ui.user_selected = self.ui.inspector_shown = self.ui.trail_shown = True
@@ -227,10 +289,19 @@ class Viewer:
             if change:
                 self.resize_crowd(self.crowd_size + change)
 
-    def _expire_status(self, elapsed: float) -> None:
-        if self.status.startswith("error") and self._future is None:
-            self._status_age += elapsed
-            if self._status_age > ERROR_SECONDS:
+    def show_error(self, line: str) -> None:
+        """Show ``"error: <line>"`` in the window until it is dismissed (the
+        ``app.dismiss`` key) or replaced by the next status; ``on_error``
+        (when set) gets ``line`` at once."""
+        self.status = f"error: {line}"
+        if self.on_error is not None:
+            self.on_error(line)
+
+    def _dismiss_requested(self) -> None:
+        """The dismiss key (consumed here): an error message goes; other status stays."""
+        if any(k in DISMISS_KEYS for k in self.input.pressed):
+            self.input.pressed[:] = [k for k in self.input.pressed if k not in DISMISS_KEYS]
+            if self.status.startswith("error"):
                 self.status = ""
 
     def _failed(self, error: ModelError) -> None:
@@ -238,16 +309,15 @@ class Viewer:
         ``error`` is kept without its traceback (no frames held alive)."""
         self.error = error.with_traceback(None)
         keep = " (still showing the previous model)" if self.character is not None else ""
-        self.status = f"error: {error}{keep}"
-        self._status_age = 0.0
+        self.show_error(f"{error}{keep}")
 
     def tick(self, elapsed: float) -> int:
         """Advance wall-clock ``elapsed`` seconds: run the fixed steps due now."""
+        self._dismiss_requested()
         self.poll_loading()
         self._open_requested()
         if np.isfinite(elapsed) and elapsed > 0:
             self.fps = 0.9 * self.fps + 0.1 / elapsed if self.fps else 1.0 / elapsed
-            self._expire_status(elapsed)
         steps = self.stepper.advance(elapsed)
         self.timings.clear()
         for k in range(steps):
@@ -275,14 +345,28 @@ class Viewer:
         joint = self.ui.selected_joint() if playback is not None else -1
         store = self.world.store
         return hud.hud_text(
-            fps=self.fps, frame_timings=self.frame_timings, render_ms=self.render_ms,
+            fps=self.fps, file=os.path.basename(self.path) if playback is not None else None,
             playback=playback, model=self.model, library=self.library,
             crowd_size=self.crowd_size, camera_mode=self.camera.mode,
             crossfade=store.crossfade, in_place=store.in_place,
             selected=self.model.skeleton.names[joint] if joint >= 0 else None,
-            weights=self.overlays.weights)
+            weights=self.overlays.weights, notice=self.overlays.notice, kernels=backend.note())
+
+    def profile_text(self) -> str:
+        """The profiling overlay's text ("" while it is off, F3): the last
+        frame's milliseconds per system and of the last draw."""
+        if not self.overlays.profile:
+            return ""
+        return hud.profile_text(self.frame_timings, self.render_ms)
+
+    def frame_drawn(self) -> None:
+        """The window drew a frame (VIEWER_STARTUP_TRACE: game/app/startup_trace.py)."""
+        if self._trace is not None:
+            self._trace.frame(self.playback(), backend.ready())
 
     def close(self) -> None:
+        if self.kernels == "background":
+            warm.stop()
         if self._future is not None:
             self._future.cancel()
         self._pool.shutdown(wait=False, cancel_futures=True)

@@ -30,10 +30,13 @@ class World:
     scheduler of a step: systems run stage by stage (``systems.stages``),
     in the order they were added within a stage."""
 
-    def __init__(self, name: str | None = None, reference: bool = False, dtype=np.float64,
+    def __init__(self, name: str | None = None, reference: bool | None = None, dtype=np.float64,
                  crossfade: float = 0.0):
-        """``reference=True`` runs the plain numpy systems instead of the kernels;
-        ``dtype`` is the pose precision (the viewer uses float32); ``crossfade``
+        """``reference``: None (default) the compiled kernels once they are
+        ready, the numpy twins until then (game/anim/backend.py, asked every
+        step, so a world made before the switch flips runs the kernels
+        after); True always the plain numpy systems; False always the
+        kernels (compiled on first use if numba's cache is empty); ``dtype`` is the pose precision (the viewer uses float32); ``crossfade``
         the seconds a clip switch blends over (0: cut; the viewer uses
         ``game.anim.crossfade.DEFAULT_SECONDS``)."""
         self.name = name or f"world-{next(_names)}"

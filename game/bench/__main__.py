@@ -1,4 +1,4 @@
-"""Benchmarks: ``python -m game.bench {load,reopen,update,crowd,render} ...``.
+"""Benchmarks: ``python -m game.bench {load,reopen,update,crowd,render,startup} ...``.
 
 Each prints its command and its figures beside the baselines, measured in
 the same run:
@@ -8,12 +8,16 @@ reopen  the model cache's re-open vs the import (game/bench/reopen.py)
 update  animation + propagation, 1 and 1000 characters (game/bench/crowd.py)
 crowd   N characters; --table for N = 1 ... 10000, --json for one object (game/bench/crowd.py)
 render  frame time of a crowd under this machine's OpenGL, offscreen (game/bench/render.py)
+startup the real window's start, numba's cache empty and warm, vs the old start (game/bench/startup.py)
 """
 import argparse
+import os
 import sys
 
 from game.bench import crowd, load, reopen
-from game.bench.files import DEFAULT_FILE
+from game.bench.files import DEFAULT_FILE, ROOT
+
+STARTUP_FILE = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")   # ./run.sh's default
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,6 +37,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub.choices["render"].add_argument("--characters", type=int, nargs="+",
                                        default=[1, 10, 100, 300, 1000, 3000])
     sub.choices["render"].add_argument("--size", default="1280x720")
+    startup = sub.add_parser("startup")
+    startup.add_argument("file", nargs="?", default=STARTUP_FILE)
+    startup.add_argument("--runs", type=int, default=3, help="warm-cache runs per mode (median)")
+    startup.add_argument("--timeout", type=float, default=300.0, help="seconds per window start at most")
     return parser
 
 
@@ -43,6 +51,9 @@ def main(argv: list[str]) -> int:
     command = "python -m game.bench " + " ".join(argv)
     if args.what == "load":
         return load.print_load(command, args.file, args.runs)
+    if args.what == "startup":
+        from game.bench import startup
+        return startup.print_startup(command, args.file, args.runs, args.timeout)
     if args.what == "render":
         from game.bench import render
         width, height = (int(v) for v in args.size.lower().split("x"))

@@ -72,7 +72,7 @@ import game.anim.kernels
 imported = time.perf_counter()
 import numpy as np
 from game.app.world import World
-world = World(dtype=np.float32)
+world = World(reference=False, dtype=np.float32)
 world.spawn(model)
 print(imported - start, time.perf_counter() - imported)
 """

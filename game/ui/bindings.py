@@ -125,8 +125,9 @@ _ROWS = (
      (("playback.start", "HOME"), ("playback.end", "END"))),
     ("playback", "", "loop, or clamp at the ends", None, (("playback.loop", "L"),)),
     ("playback", "", "the bind (rest) pose instead of the animation", None, (("playback.rest", "P"),)),
-    ("playback", "", "root motion in place (walk on the spot)",
-     "root motion in place: the character walks on the spot", (("playback.in_place", "Y"),)),
+    ("playback", "", "root moves / in place (walks on the spot)",
+     "root motion: the root moves through the scene, or stays in place (the character walks on "
+     "the spot)", (("playback.in_place", "Y"),)),
     # --- clips
     ("clips", "", "previous / next clip (crossfaded)", None,
      (("clip.previous", "BRACKETLEFT"), ("clip.next", "BRACKETRIGHT"))),
@@ -147,8 +148,9 @@ _ROWS = (
     ("clips", "", "the clip list; click a clip in it to switch", None,
      (("timeline.clip_list", _mouse(input_state.CLICK_BUTTON, "click", "clip name")),)),
     # --- selection
-    ("selection", "", "select the joint under the cursor",
-     "select the joint under the cursor (and open the inspector)",
+    ("selection", "", "select the joint under the cursor; empty space: deselect",
+     "select the joint under the cursor (and open the inspector); a click on empty space "
+     "deselects (and closes the inspector and trail)",
      (("select.pick", _mouse(input_state.CLICK_BUTTON, "click")),)),
     ("selection", "", "select the previous / next joint", None,
      (("select.previous", "PAGEUP"), ("select.next", "PAGEDOWN"))),
@@ -166,19 +168,27 @@ _ROWS = (
      "mesh as wireframe / skeleton drawn through the mesh (x-ray)",
      (("overlay.wireframe", "Z"), ("overlay.xray", "V"))),
     ("overlays", "", "mesh coloured by the selected joint's weights",
-     "colour the mesh by the skin weights of the selected joint (blue 0 → green → red 1)",
+     "colour the mesh by the skin weights of the selected joint (blue 0 → green → red 1); "
+     "select a joint first",
      (("overlay.weights", "K"),)),
     ("overlays", "", "joints / bones / names / local axes", "joints, bones, joint names, local axes",
      (("overlay.joints", "J"), ("overlay.bones", "B"), ("overlay.names", "N"), ("overlay.axes", "X"))),
     ("overlays", "", "floor grid and world axes / HUD", None,
      (("overlay.grid", "G"), ("overlay.hud", "U"))),
     ("overlays", "", "this help", "help (this list, in the window)", (("overlay.help", ("H", "F1")),)),
+    ("overlays", "", "profiling: milliseconds per system",
+     "profiling overlay: the milliseconds of each system's last steps and of the last draw "
+     "(off at start)", (("overlay.profile", "F3"),)),
     # --- file and window
-    ("file", "", "reload the file", None, (("app.reload", "F5"),)),
+    ("file", "", "reload the file (keeps time, clip, selection, camera)",
+     "reload the file, keeping what still applies: clip and selected joint (by name), time, "
+     "speed, pause, inspector, trail, camera", (("app.reload", "F5"),)),
     ("file", "", f"remove / add {CROWD_STEP} characters (a crowd)", None,
      (("app.crowd_remove", "COMMA"), ("app.crowd_add", "PERIOD"))),
     ("file", "", "open it (the current model stays if it fails)",
      "open it (if it fails, the error shows and the current model stays)", (("app.open", _DROP),)),
+    ("file", "", "dismiss the error message", "dismiss the error message (it stays until then, "
+     "or until the next message replaces it)", (("app.dismiss", "BACKSPACE"),)),
     ("file", "", "quit (closes the clip list first when open)", None, (("app.quit", "ESCAPE"),)),
 )
 
@@ -251,6 +261,7 @@ KEY_LABELS = {
     "DOWN": "Down", "HOME": "Home", "END": "End", "PLUS": "+", "MINUS": "-",
     "BRACKETLEFT": "[", "BRACKETRIGHT": "]", "PAGEUP": "PageUp", "PAGEDOWN": "PageDown",
     "TAB": "Tab", "RETURN": "Enter", "ESCAPE": "Esc", "COMMA": ",", "PERIOD": ".",
+    "BACKSPACE": "Backspace",
 }
 BUTTON_LABELS = {"LEFT": "left", "MIDDLE": "middle", "RIGHT": "right", input_state.WHEEL: "wheel"}
 

@@ -26,6 +26,7 @@ Nothing here touches a window or OpenGL.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -35,8 +36,10 @@ UP = np.array([0.0, 1.0, 0.0])
 PITCH_LIMIT = math.radians(89.0)    # |pitch| never reaches 90°: forward stays off the up axis
 
 DEFAULT_ASPECT = 16.0 / 9.0         # aspect frame_bounds assumes when not told
-FRAME_YAW = 0.0                     # frame from the +Z side, looking along -Z ...
-FRAME_PITCH = math.radians(-15.0)   # ... and a little from above
+FRAME_YAW = 0.0                     # Camera.frame_yaw's default: from the +Z side, looking along -Z ...
+FRAME_PITCH = math.radians(-20.0)   # ... and a little from above
+FRAME_SIDE_YAW = math.radians(-30.0)  # start view: this far round from the model's front (3/4 view)
+LOW_FRACTION = 0.25                 # facing from the leaves in the lowest quarter (feet, toes)
 FRAME_MARGIN = 1.15                 # the bounding sphere fills at most 1/1.15 of the fov
 MIN_SIZE = 1e-3                     # smallest box diagonal framed (a point, an empty clip)
 MIN_RELATIVE_SIZE = 1e-6            # ... and at least this times the box centre's distance from 0
@@ -243,8 +246,9 @@ def box_size(low: np.ndarray, high: np.ndarray) -> float:
 def frame_bounds(cam: Camera, low, high, aspect: float = DEFAULT_ASPECT) -> None:
     """Pose ``cam`` so the axis-aligned box [low, high] (world units) is fully in view.
 
-    The camera looks at the box centre from the +Z side (yaw 0) and 15° above
-    (pitch -15°), far enough back that the box's bounding sphere fits the
+    The camera looks at the box centre from ``cam.frame_yaw`` (0: from the
+    +Z side; the viewer sets :func:`start_yaw` of the model's facing) and
+    20° above (pitch -20°), far enough back that the box's bounding sphere fits the
     vertical and horizontal fov for ``aspect`` (width / height; any aspect
     >= 1 gives the same distance) with a margin.  Also sets near / far and
     ``move_speed`` (box diagonal per CROSSING_SECONDS) from the size, stores
@@ -260,7 +264,7 @@ def frame_bounds(cam: Camera, low, high, aspect: float = DEFAULT_ASPECT) -> None
     low, high = np.minimum(a, b), np.maximum(a, b)
     size = box_size(low, high)
     distance = frame_distance(size / 2.0, cam.fov_y_degrees, aspect)
-    cam.yaw, cam.pitch = FRAME_YAW, FRAME_PITCH
+    cam.yaw, cam.pitch = float(cam.frame_yaw), FRAME_PITCH
     cam.position = (low + high) / 2.0 - distance * forward(cam)
     cam.near, cam.far = size * NEAR_PER_SIZE, size * FAR_PER_SIZE + distance
     cam.move_speed = size / CROSSING_SECONDS
@@ -289,3 +293,80 @@ def reset(cam: Camera) -> None:
     cam.distance = clamp_distance(cam, cam.home_distance)
     cam.follow_offset = np.zeros(3) if followed is not None else None
     sync_eye(cam)
+
+
+# --- the start view: from the side the skeleton faces ----------------------------------------
+
+_LEFT = re.compile(r"left|(^|[^a-z])l([^a-z]|$)", re.IGNORECASE)
+_RIGHT = re.compile(r"right|(^|[^a-z])r([^a-z]|$)", re.IGNORECASE)
+_PREFIX = re.compile(r"^([LR])[A-Z]")               # "LHipJoint", "RThumb"
+
+
+def joint_side(name: str) -> int:
+    """+1 for a left joint ("LeftHip", "LHipJoint", "thigh.L", "Bip01 L Foot"),
+    -1 for a right one, 0 when the name says neither (or both)."""
+    prefix = _PREFIX.match(name)
+    left = bool(_LEFT.search(name)) or (prefix is not None and prefix.group(1) == "L")
+    right = bool(_RIGHT.search(name)) or (prefix is not None and prefix.group(1) == "R")
+    return int(left) - int(right)
+
+
+def _horizontal(v) -> np.ndarray | None:
+    """``v`` with y = 0, normalised; None when (nearly) vertical or not finite."""
+    h = np.array([v[0], 0.0, v[2]], dtype=np.float64)
+    length = float(np.linalg.norm(h))
+    return h / length if np.isfinite(length) and length > 1e-9 else None
+
+
+def _facing_from_sides(positions: np.ndarray, names) -> np.ndarray | None:
+    """Forward = left x up, left = the mean left joint minus the mean right one."""
+    sides = np.array([joint_side(n) for n in names])
+    if not (sides > 0).any() or not (sides < 0).any():
+        return None
+    left = positions[sides > 0].mean(axis=0) - positions[sides < 0].mean(axis=0)
+    left = _horizontal(left)
+    return None if left is None else _horizontal(np.cross(left, UP))
+
+
+def _facing_from_shape(positions: np.ndarray, parents) -> np.ndarray:
+    """The horizontal axis the skeleton is thinnest along, pointing where its
+    lowest leaves (toes, feet) point from their parents; +Z-ward when they
+    do not tell."""
+    flat = positions[:, [0, 2]] - positions[:, [0, 2]].mean(axis=0)
+    _, vectors = np.linalg.eigh(flat.T @ flat)
+    axis = np.array([vectors[0, 0], 0.0, vectors[1, 0]])   # the smallest spread
+    parents = np.asarray(parents)
+    leaves = np.setdiff1d(np.arange(len(positions)), parents[parents >= 0])
+    height = positions[:, 1]
+    low = height.min() + LOW_FRACTION * (np.ptp(height) if len(height) else 0.0)
+    leaves = leaves[(parents[leaves] >= 0) & (height[leaves] <= low)]
+    pointing = float(((positions[leaves] - positions[parents[leaves]]) @ axis).sum())
+    if abs(pointing) <= 1e-9 * max(float(np.ptp(flat)), 1e-9):
+        pointing = axis[2] if abs(axis[2]) > 1e-9 else axis[0]
+    return axis if pointing > 0 else -axis
+
+
+def skeleton_facing(positions, names, parents) -> np.ndarray:
+    """The horizontal unit vector (world, y = 0) a skeleton faces, from its
+    joints' world ``positions`` (J, 3) in one pose, ``names`` and ``parents``
+    (-1 for roots).  From the left / right joints when the names tell them
+    (:func:`joint_side`: forward = left x up), else from the shape
+    (:func:`_facing_from_shape`); +Z without joints (or only non-finite ones)."""
+    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    finite = np.all(np.isfinite(positions), axis=1)
+    if finite.sum() < 2:
+        return np.array([0.0, 0.0, 1.0])
+    if not finite.all():
+        positions = np.where(finite[:, None], positions, positions[finite].mean(axis=0))
+    facing = _facing_from_sides(positions, list(names))
+    return facing if facing is not None else _facing_from_shape(positions, parents)
+
+
+def start_yaw(facing) -> float:
+    """The start view's yaw (radians, in (-pi, pi]): looking at a model that
+    faces the horizontal direction ``facing`` from its front, turned
+    FRAME_SIDE_YAW (30°) round it; FRAME_YAW's front (+Z) when ``facing``
+    has no horizontal part."""
+    front = _horizontal(np.asarray(facing, dtype=np.float64))
+    yaw = math.atan2(front[0], front[2]) if front is not None else FRAME_YAW
+    return math.remainder(yaw + FRAME_SIDE_YAW, 2.0 * math.pi)

@@ -1,11 +1,14 @@
 """The HUD's text: pure functions of explicit values (no viewer, no esper).
 
 :func:`hud_text` is the block drawn in the window's corner (systems/render/text.py):
-the frame rate and the step's system timings, the first character's
-playback (:func:`playback_line`), the crowd size, camera mode, crossfade
-length and root-motion mode with the keys that change them (from
-game/ui/bindings.py), the selected joint while the weights are shown, and
-the help key.  ``game.app.viewer.Viewer.hud_text`` gathers the values.
+the open file's name and the frame rate, the first character's playback
+(:func:`playback_line`), the crowd size, camera mode, crossfade length and
+root-motion mode with the keys that change them (from game/ui/bindings.py),
+the selected joint while the weights are shown, a one-line notice (e.g.
+"K needs a selected joint") and the help and profiling keys.
+:func:`profile_text` is the profiling overlay (F3, off by default): the
+milliseconds of each system in the last frame's steps and of the last draw.
+``game.app.viewer.Viewer.hud_text`` / ``profile_text`` gather the values.
 """
 from __future__ import annotations
 
@@ -14,44 +17,78 @@ from game.anim import frame_grid
 from game.core.model import Model
 from game.ui import bindings
 
+AT_REST_EPSILON = 1e-9      # seconds: a clamped clip this close to its end stands there
+
+
+def frame_text(seconds: float, duration: float, frame_seconds: float) -> str:
+    """``"frame 15 of 0-3068"``: the frame shown at ``seconds`` and the
+    clip's frame range (frames count from 0; the last one is the frame at
+    ``duration``), as the HUD and the timeline both write it."""
+    frame = frame_grid.frame_number(seconds, frame_seconds)
+    last = frame_grid.frame_number(duration, frame_seconds)
+    return f"frame {frame} of 0-{last}"
+
+
+def play_state(playback: Playback) -> str:
+    """What the time is doing: "paused"; playing but not moving: "still
+    (speed 0)", "still (no animation)" (the rest pose, a zero-length clip),
+    "stopped at the end" / "stopped at the start" (clamp mode at the end it
+    runs towards); otherwise "playing"."""
+    if not playback.playing:
+        return "paused"
+    if not playback.duration > 0:
+        return "still (no animation)"
+    if playback.speed == 0:
+        return "still (speed 0)"
+    if not playback.loop:
+        if playback.speed > 0 and playback.seconds >= playback.duration - AT_REST_EPSILON:
+            return "stopped at the end"
+        if playback.speed < 0 and playback.seconds <= AT_REST_EPSILON:
+            return "stopped at the start"
+    return "playing"
+
 
 def playback_line(playback: Playback, model: Model, library) -> str:
     """One line of a character's playback: clip (or the rest pose), time and
-    duration (seconds), frame number, speed (x real time), loop / clamp,
-    playing / paused.  ``library``: the character's clip library (its
-    ``frame_seconds`` per clip index)."""
-    frame_seconds = library.frame_seconds[playback.clip]
-    frame = frame_grid.frame_number(playback.seconds, frame_seconds)
+    duration (seconds), frame and frame range (:func:`frame_text`), speed
+    (x real time), loop / clamp, :func:`play_state`.  ``library``: the
+    character's clip library (its ``frame_seconds`` per clip index)."""
+    frame = frame_text(playback.seconds, playback.duration, library.frame_seconds[playback.clip])
     if playback.rest:
         clip = "bind (rest) pose"
     else:
         clip = f"clip [{playback.clip}] {model.clips[playback.clip].name}"
-    state = "playing" if playback.playing else "paused"
     mode = "loop" if playback.loop else "clamp"
-    return (f"{clip}   {playback.seconds:7.3f} / {playback.duration:.3f} s   frame {frame}   "
-            f"speed {playback.speed:+.2f}x   {mode}   {state}")
+    return (f"{clip}   {playback.seconds:7.3f} / {playback.duration:.3f} s   {frame}   "
+            f"speed {playback.speed:+.2f}x   {mode}   {play_state(playback)}")
 
 
-def hud_text(*, fps: float, frame_timings: dict[str, float], render_ms: float,
-             playback: Playback | None, model: Model | None, library,
-             crowd_size: int, camera_mode: str, crossfade: float, in_place: bool,
-             selected: str | None, weights: bool) -> str:
+def root_motion_text(in_place: bool) -> str:
+    """The root-motion mode and what its key does: "root moves (Y: in
+    place)" or "in place (Y: root moves)"."""
+    key = bindings.label("playback.in_place")
+    return f"in place ({key}: root moves)" if in_place else f"root moves ({key}: in place)"
+
+
+def hud_text(*, fps: float, file: str | None, playback: Playback | None, model: Model | None,
+             library, crowd_size: int, camera_mode: str, crossfade: float, in_place: bool,
+             selected: str | None, weights: bool, notice: str = "", kernels: str | None = None) -> str:
     """The HUD's lines, joined by newlines.
 
     ``fps``: frames per second (0: not measured yet, shown as "-");
-    ``frame_timings``: system name -> seconds of the last frame's steps
-    (shown in ms); ``render_ms``: the last draw's milliseconds (0: not shown);
+    ``file``: the open file's name (None before a model is shown);
     ``playback``: the first character's (None before a model is shown: then
     only the first and last lines), with its ``model`` and ``library``;
     ``crowd_size``: characters (a line of its own when > 1); ``camera_mode``:
     "fly", "orbit" or "follow"; ``crossfade``: seconds; ``in_place``: root
     motion in place; ``selected``: the selected joint's name (None without
-    one), shown while ``weights`` (the mesh coloured by its skin weights) is on.
+    one), shown while ``weights`` (the mesh coloured by its skin weights) is
+    on; ``notice``: a line shown above the last one when not empty;
+    ``kernels``: the compiled kernels' state (game/anim/backend.py's note,
+    e.g. compiling in the background), a line of its own when given.
     """
-    systems = "  ".join(f"{name} {seconds * 1e3:.2f}" for name, seconds in frame_timings.items())
-    lines = [f"FPS {fps:5.1f}   {systems} ms" if fps else "FPS -"]
-    if render_ms:
-        lines[0] += f"   render {render_ms:.2f} ms"
+    rate = f"FPS {fps:5.1f}" if fps else "FPS -"
+    lines = [f"{file}   {rate}" if file else rate]
     if playback is not None:
         lines.append(playback_line(playback, model, library))
         if crowd_size > 1:
@@ -60,9 +97,30 @@ def hud_text(*, fps: float, frame_timings: dict[str, float], render_ms: float,
                          f"{bindings.CROWD_STEP})")
         lines.append(f"camera {camera_mode} ({bindings.label('camera.mode')})   "
                      f"crossfade {crossfade:g} s ({bindings.label('clip.crossfade')})   "
-                     f"root motion {'in place' if in_place else 'on'} "
-                     f"({bindings.label('playback.in_place')})")
+                     f"{root_motion_text(in_place)}")
         if selected is not None and weights:
             lines.append(f"selected joint: {selected}")
-    lines.append(f"{bindings.first_key_label('overlay.help')}: help")
+    if notice:
+        lines.append(notice)
+    if kernels:
+        lines.append(kernels)
+    lines.append(f"{bindings.first_key_label('overlay.help')}: help   "
+                 f"{bindings.first_key_label('overlay.profile')}: profiling")
+    return "\n".join(lines)
+
+
+def profile_text(frame_timings: dict[str, float], render_ms: float) -> str:
+    """The profiling overlay: a title, one line per system of the last
+    frame's steps (``frame_timings``: name -> seconds, shown in ms, in
+    order), their sum, and the last draw (``render_ms``, milliseconds; not
+    shown when 0); "no steps timed yet" before the first frame."""
+    lines = [f"profiling ({bindings.first_key_label('overlay.profile')})        ms"]
+    for name, seconds in frame_timings.items():
+        lines.append(f"{name:<20}{seconds * 1e3:7.2f}")
+    if frame_timings:
+        lines.append(f"{'steps total':<20}{sum(frame_timings.values()) * 1e3:7.2f}")
+    else:
+        lines.append("no steps timed yet")
+    if render_ms:
+        lines.append(f"{'render':<20}{render_ms:7.2f}")
     return "\n".join(lines)

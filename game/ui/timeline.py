@@ -9,7 +9,7 @@ Layout, from the bottom of the window::
     +--------------------------------------------------------------+
     | ...3D view...                                                 |
     | +-clip list (when open, rows of 20 px, growing upwards)--+    |
-    | [clip name........]          frame 123 / 2751  1.025 s ..     |  <- label strip, 20 px
+    | [clip name........]     frame 123 of 0-2751  1.025 s ..     |  <- label strip, 20 px
     | |<-8->|=======================|playhead|=============|<-8->|  |  <- bar, 40 px
     +--------------------------------------------------------------+
       10 px margin left, right and below
@@ -23,10 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.anim.frame_grid import frame_number
 from game.core import topology
 from game.core.model import KINDS, Clip, Model, Skeleton
-from game.ui import bindings
+from game.ui import bindings, hud
 
 MARGIN = 10          # pixels around the bar (left, right, below)
 BAR_HEIGHT = 40      # pixels
@@ -117,11 +116,11 @@ class TimelineLayout:
 
 
 def frame_label(seconds: float, duration: float, frame_seconds: float) -> str:
-    """``"frame 123 / 2751   1.025 / 22.925 s"``: the frame shown at
-    ``seconds`` (:func:`game.anim.frame_grid.frame_number`, the library's
-    ``frame_seconds[clip]``) and the last frame, then the times in seconds."""
-    frame, last = frame_number(seconds, frame_seconds), frame_number(duration, frame_seconds)
-    return f"frame {frame} / {last}   {seconds:.3f} / {duration:.3f} s"
+    """``"frame 123 of 0-2751   1.025 / 22.925 s"``: the frame shown at
+    ``seconds`` and the clip's frame range, as the HUD writes them
+    (:func:`game.ui.hud.frame_text`; the library's ``frame_seconds[clip]``),
+    then the times in seconds."""
+    return f"{hud.frame_text(seconds, duration, frame_seconds)}   {seconds:.3f} / {duration:.3f} s"
 
 
 # --- key ticks and flip marks -------------------------------------------------------------

@@ -91,12 +91,33 @@ class ViewerUi:
         self.scrub = timeline.Scrub()
         self.inspector_shown = False
         self.trail_shown = False
-        self.user_selected = False      # a joint was picked or walked to (orbit turns around it)
+        self.user_selected = False
+        self.panel_rect = None          # (x, y, width, height) pixels of the drawn inspector, or None
         self._panel = ([], None, -PANEL_EVERY_FRAMES)
         self._frames = 0
         self._ticks_for = None
         self._ticks = np.zeros(0, np.int64)
         self._size = None
+
+    @property
+    def user_selected(self) -> bool:
+        """A joint is selected (picked, walked to, restored): it is lit and
+        orbit turns around it.  Kept as the overlays' ``has_selection`` (K
+        reads it there); selecting clears the overlays' notice."""
+        return self.context.overlays.has_selection
+
+    @user_selected.setter
+    def user_selected(self, value: bool) -> None:
+        overlays = self.context.overlays
+        overlays.has_selection = bool(value)
+        if value:
+            overlays.notice = ""
+
+    def deselect(self) -> None:
+        """Nothing selected: the joint is no longer lit, the inspector, the
+        trail and the weights view (which show the selected joint) close."""
+        self.user_selected = self.inspector_shown = self.trail_shown = False
+        self.context.overlays.weights = False
 
     # --- model and window
     def install(self, data: ModelUi) -> None:
@@ -229,9 +250,13 @@ class ViewerUi:
     def click(self, x: float, y: float) -> bool:
         """A left click in the view: select the joint of the first character
         under it (the inspector, trail and timeline show the first character).
-        True when one was picked."""
+        True when one was picked.  A click on empty space deselects
+        (:meth:`deselect`); one on the inspector panel (``panel_rect``, as
+        the renderer last drew it) leaves the selection as it is."""
         context, group = self.context, self.group()
         if group is None or self.layout is None or group.count == 0:
+            return False
+        if self._on_panel(x, y):
             return False
         camera = context.camera
         aspect = self.layout.width / max(self.layout.height, 1)
@@ -241,11 +266,19 @@ class ViewerUi:
         joint = picking.pick_joint(view_proj, positions, visible, x, y, self.layout.width,
                                    self.layout.height)
         if joint is None:
+            self.deselect()
             return False
         context.overlays.selected = int(np.flatnonzero(visible == joint)[0])
         self.user_selected = True
         self.inspector_shown = True
         return True
+
+    def _on_panel(self, x: float, y: float) -> bool:
+        """(x, y) is on the inspector panel while it is shown."""
+        if not self.inspector_shown or self.panel_rect is None:
+            return False
+        left, bottom, width, height = self.panel_rect
+        return left <= x < left + width and bottom <= y < bottom + height
 
     # --- camera points, every step
     def camera_points(self) -> tuple[np.ndarray | None, np.ndarray | None]:

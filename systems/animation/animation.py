@@ -16,7 +16,10 @@ class AnimationSystem(esper.Processor):
 
     STAGE = stages.ANIMATE
 
-    def __init__(self, store: PoseStore, reference: bool = False):
+    def __init__(self, store: PoseStore, reference: bool | None = None):
+        """``reference``: None the switch of game/anim/backend.py (numpy
+        until the compiled kernels are ready, asked every step), True numpy,
+        False the compiled kernels."""
         self.store = store
         self.reference = reference
 

@@ -15,11 +15,14 @@ class HierarchySystem(esper.Processor):
 
     STAGE = stages.PROPAGATE
 
-    def __init__(self, store: PoseStore, reference: bool = False):
+    def __init__(self, store: PoseStore, reference: bool | None = None):
+        """``reference``: None the switch of game/anim/backend.py (numpy
+        until the compiled kernels are ready, asked every step), True numpy,
+        False the compiled kernel."""
         self.store = store
-        self.run = propagation.propagate_numpy if reference else propagation.propagate
+        self.reference = reference
 
     def process(self, dt: float) -> None:
         for group in self.store:
             if group.count:
-                self.run(group)
+                propagation.update(group, reference=self.reference)

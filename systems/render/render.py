@@ -70,10 +70,12 @@ class RenderSystem:
             return camera, overlays
         return None, None
 
-    def draw(self, width: int, height: int, hud_text: str = "", status: str = "", ui=None) -> None:
+    def draw(self, width: int, height: int, hud_text: str = "", status: str = "", ui=None,
+             profile: str = "") -> None:
         """Draw one frame into the current framebuffer of ``width`` x ``height``
         pixels; ``ui`` (a game.ui.viewer_ui.ViewerUi) adds the inspection UI
-        (and picks the lit joints and the trail)."""
+        (and picks the lit joints and the trail); ``profile``: the profiling
+        overlay's text (drawn while the overlays' ``profile`` is on)."""
         if width <= 0 or height <= 0:
             return                                  # minimised or zero-size window
         if ui is not None:
@@ -86,7 +88,7 @@ class RenderSystem:
             view_proj = camera_math.projection_matrix(camera, width / height) @ camera_math.view_matrix(camera)
             self._draw_3d(camera, overlays, view_proj, ui)
             self.text.draw_labels(overlays, self.store, self.skeleton_looks, view_proj, width, height)
-        self.text.draw(overlays, width, height, hud_text, status)
+        self.text.draw(overlays, width, height, hud_text, status, profile)
         if ui is not None and overlays is not None:
             if self.ui_draw is None:
                 self.ui_draw = UiDraw(self.window)

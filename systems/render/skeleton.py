@@ -7,11 +7,13 @@ renderer keeps one per character group in a
 weights view read it too).  Per frame, :func:`skeleton_frame` gathers the
 joints of every character (world space) into one :class:`SkeletonFrame`,
 and :class:`SkeletonPass` draws its bones (one line draw) and cubes (one
-instanced draw).  GL through :mod:`systems.render.gl_draw`.
+instanced draw), then the first character's selected joint again on top of
+everything (its depth test starts afresh), so its neighbours never hide
+it.  GL through :mod:`systems.render.gl_draw`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -85,13 +87,20 @@ class SkeletonFrame:
     colors: np.ndarray       # (N, 3) RGB 0..1
     bones: np.ndarray        # (2 * bones, 3) segment ends (empty unless bones are shown)
     joints: list             # per group: (world (n, Jv, 4, 4) of its visible joints, cube edge)
+    on_top: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    # ^ indices into centers drawn again over everything: the first character's selected joint
+
+
+def _selecting(overlays: Overlays, ui) -> bool:
+    """A joint is being looked at: the weights view, a selection or the inspector."""
+    return overlays.weights or (ui is not None and (ui.user_selected or ui.inspector_shown))
 
 
 def _colors(group: CharacterGroup, look: SkeletonLook, overlays: Overlays, ui) -> np.ndarray:
     """(n * Jv, 3): each joint's colour; the selected joint lit when a
     joint is being looked at, the first character's flipping joints red."""
     tinted = look.colors.copy()
-    selecting = overlays.weights or (ui is not None and (ui.user_selected or ui.inspector_shown))
+    selecting = _selecting(overlays, ui)
     if selecting and len(look.visible):             # the selected joint
         tinted[overlays.selected % len(look.visible)] = SELECTED_COLOR
     tiled = np.tile(tinted, (group.count, 1))
@@ -109,10 +118,15 @@ def skeleton_frame(groups, looks: PerGroup[SkeletonLook], camera: Camera, overla
     if camera.bounds_low is not None:
         extent = float(np.linalg.norm(camera.bounds_high - camera.bounds_low)) or 1.0
     centers, sizes, colors, bones, joints = [], [], [], [], []
+    first = ui.group() if ui is not None else next((g for g in groups if g.count), None)
+    on_top, offset = [], 0
     for group in groups:
         if group.count == 0:
             continue
         look = looks.get(group)
+        if group is first and _selecting(overlays, ui) and len(look.visible):
+            on_top.append(offset + overlays.selected % len(look.visible))
+        offset += group.count * len(look.visible)
         world = group.world[:, look.visible]                    # (n, Jv, 4, 4)
         c = world[..., :3, 3]
         size = look.size_from(c[0], extent)
@@ -124,7 +138,7 @@ def skeleton_frame(groups, looks: PerGroup[SkeletonLook], camera: Camera, overla
         joints.append((world, size))
     join = lambda parts, width: np.concatenate(parts) if parts else np.zeros((0, width))
     return SkeletonFrame(join(centers, 3), join(sizes, 1).reshape(-1), join(colors, 3),
-                         join(bones, 3), joints)
+                         join(bones, 3), joints, np.array(on_top, np.int64))
 
 
 class SkeletonPass:
@@ -136,6 +150,7 @@ class SkeletonPass:
         self.cubes_program = gl_draw.load_program("cubes")
         self.bones = gl_draw.LineBuffer(lines_program)
         self.cubes = gl_draw.CubeInstances(self.cubes_program)
+        self.top = gl_draw.CubeInstances(self.cubes_program)      # the selected joint, on top
 
     def draw_bones(self, view_proj: np.ndarray, frame: SkeletonFrame) -> None:
         """A line (BONE_WIDTH pixels) from each visible joint to its visible parent."""
@@ -144,7 +159,15 @@ class SkeletonPass:
             self.bones.draw(BONE_WIDTH)
 
     def draw_joints(self, view_proj: np.ndarray, frame: SkeletonFrame) -> None:
-        """A lit cube at every joint of every character."""
+        """A lit cube at every joint of every character; then the depths
+        drawn so far are forgotten and the ``frame.on_top`` cubes (the
+        selected joint) drawn again, so nothing in front of it hides it.
+        Call it last among the depth-tested passes."""
         with gl_draw.using(self.cubes_program, view_proj, lit=True):
             self.cubes.set(frame.centers, frame.sizes, frame.colors)
             self.cubes.draw()
+            if len(frame.on_top):
+                gl_draw.clear_depth()                # its own faces still hide each other
+                top = frame.on_top
+                self.top.set(frame.centers[top], frame.sizes[top], frame.colors[top])
+                self.top.draw()

@@ -1,6 +1,8 @@
 """The text pass (2D, framebuffer pixels, origin bottom-left): joint-name
-labels at their joints, the HUD (top left), the status line (centre:
-loading, errors) and the help overlay (centre, two columns of key bindings).
+labels at their joints, the HUD (top left), the profiling overlay (F3:
+bottom right, above the timeline), the status text (centre:
+loading, errors; wrapped to the window's width) and the help overlay
+(centre, two columns of key bindings).
 
 Drawn with pyglet labels in the window's projection (window coordinates =
 framebuffer pixels offscreen and without HiDPI).  Labels are laid out again
@@ -12,7 +14,7 @@ import numpy as np
 import pyglet
 
 from components.view.overlays import Overlays
-from game.ui import camera_math
+from game.ui import camera_math, timeline
 from game.ui.help import HELP
 from systems.render.per_group import PerGroup
 
@@ -49,16 +51,73 @@ class Hud:
         self.label.draw()
 
 
+STATUS_FONT_SIZE = 16   # points, the status line's font
+STATUS_MARGIN = 20      # pixels kept free left and right of the status text
+
+
+def wrap_lines(text: str, width: float, measure) -> list[str]:
+    """``text`` as lines no wider than ``width`` pixels, ``measure(str)``
+    giving a string's width in pixels: broken at spaces; a word wider than a
+    line (a long path) is broken after its last "/" that fits, else after
+    the last character that fits (at least one character a line).  Empty
+    ``text``: ``[""]``."""
+    lines: list[str] = []
+    for paragraph in text.split("\n"):
+        line = ""
+        for word in paragraph.split():
+            candidate = f"{line} {word}" if line else word
+            if measure(candidate) <= width:
+                line = candidate
+                continue
+            if line:
+                lines.append(line)
+            while measure(word) > width and len(word) > 1:
+                head = _fitting_head(word, width, measure)
+                lines.append(head)
+                word = word[len(head):]
+            line = word
+        lines.append(line)
+    return lines
+
+
+def _fitting_head(word: str, width: float, measure) -> str:
+    """The longest start of ``word`` (>= 1 character) within ``width``,
+    cut after a "/" when one is in it."""
+    low, high = 1, len(word) - 1                 # measure(word[:low]) fits or low == 1
+    while low < high:
+        mid = (low + high + 1) // 2
+        if measure(word[:mid]) <= width:
+            low = mid
+        else:
+            high = mid - 1
+    slash = word.rfind("/", 0, low)
+    return word[:slash + 1] if slash > 0 else word[:low]
+
+
 class StatusLine:
-    """One line at the centre of the framebuffer (loading, errors)."""
+    """The status text (loading, errors) centred in the framebuffer, wrapped
+    to its width less ``STATUS_MARGIN`` on each side (laid out again only when
+    the text or the width changes)."""
 
     def __init__(self):
-        self.label = pyglet.text.Label("", font_size=16, anchor_x="center", anchor_y="center",
+        self.label = pyglet.text.Label("", font_size=STATUS_FONT_SIZE, anchor_x="center",
+                                       anchor_y="center", align="center", multiline=True, width=100,
                                        color=(255, 235, 160, 255))
+        self._font = pyglet.font.load(None, STATUS_FONT_SIZE)
+        self._laid_out = None
+
+    def measure(self, text: str) -> float:
+        """``text``'s width in pixels in the status font."""
+        glyphs, offsets = self._font.get_glyphs(text)
+        return float(sum(glyph.advance + offset.x_advance for glyph, offset in zip(glyphs, offsets)))
 
     def draw(self, status: str, width: int, height: int) -> None:
-        if self.label.text != status:
-            self.label.text = status
+        """``status`` wrapped and centred in a ``width`` x ``height`` framebuffer (pixels)."""
+        room = max(width - 2 * STATUS_MARGIN, 1)
+        if self._laid_out != (status, room):
+            self.label.width = room
+            self.label.text = "\n".join(wrap_lines(status, room, self.measure))
+            self._laid_out = (status, room)
         self.label.x, self.label.y = width // 2, height // 2
         self.label.draw()
 
@@ -82,6 +141,32 @@ class HelpOverlay:
         for k, column in enumerate(self.columns):
             column.x, column.y = box.x + 12 + k * (box.width // 2), box.y + box.height - 12
             column.draw()
+
+
+class ProfileOverlay(Hud):
+    """The profiling overlay (F3): its lines at the bottom right, just above
+    the timeline, on a dark box; re-laid out as sparingly as the HUD."""
+
+    WIDTH = 240          # pixels of the text column
+    PAD = 6              # pixels between the box's edge and the text
+
+    def __init__(self):
+        super().__init__()
+        self.label = pyglet.text.Label("", anchor_x="left", anchor_y="bottom", multiline=True,
+                                       width=self.WIDTH, font_name="monospace", font_size=10,
+                                       color=(235, 235, 235, 255))
+        self.box = pyglet.shapes.Rectangle(0, 0, 1, 1, color=(0, 0, 0, 170))
+
+    def draw(self, text: str, width: int, height: int) -> None:
+        """``text`` (game/ui/hud.py ``profile_text``) in a ``width`` x ``height`` framebuffer."""
+        self.set(text)
+        box = self.box
+        box.width, box.height = self.WIDTH + 2 * self.PAD, self.label.content_height + 2 * self.PAD
+        box.x = width - MARGIN - box.width
+        box.y = timeline.TimelineLayout(width, height).top + MARGIN
+        self.label.x, self.label.y = box.x + self.PAD, box.y + self.PAD
+        box.draw()
+        self.label.draw()
 
 
 class JointLabels:
@@ -118,6 +203,7 @@ class TextPass:
         self.hud = Hud()
         self.status = StatusLine()
         self.help = HelpOverlay()
+        self.profile = ProfileOverlay()
 
     def draw_labels(self, overlays: Overlays, groups, skeletons: PerGroup, view_proj: np.ndarray,
                     width: int, height: int) -> None:
@@ -130,11 +216,15 @@ class TextPass:
             return
         self.labels.draw(group, skeletons.get(group), view_proj, width, height)
 
-    def draw(self, overlays: Overlays | None, width: int, height: int, hud_text: str, status: str) -> None:
-        """HUD (U), status line (when ``status``), help (H) over a ``width`` x
-        ``height`` framebuffer; without ``overlays`` (no camera) only the status."""
+    def draw(self, overlays: Overlays | None, width: int, height: int, hud_text: str, status: str,
+             profile: str = "") -> None:
+        """HUD (U), profiling overlay (F3, when ``profile``), status line (when
+        ``status``), help (H) over a ``width`` x ``height`` framebuffer;
+        without ``overlays`` (no camera) only the status."""
         if overlays is not None and overlays.hud and hud_text:
             self.hud.draw(hud_text, height)
+        if overlays is not None and overlays.profile and profile:
+            self.profile.draw(profile, width, height)
         if status:
             self.status.draw(status, width, height)
         if overlays is not None and overlays.help:

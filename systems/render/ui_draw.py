@@ -141,6 +141,7 @@ class UiDraw:
             self.draw_timeline(*state)
         if ui.inspector_shown:
             self.draw_inspector(ui.panel_lines(), width, height)
+        ui.panel_rect = self.inspector_rect if ui.inspector_shown else None   # clicks on it keep the selection
         playback = ui.playback()
         if ui.clip_list.is_open and playback is not None:
             self.draw_clip_list(ui.list_layout, ui.data.rows, ui.clip_list, playback.clip, width, height)

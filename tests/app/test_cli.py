@@ -32,20 +32,23 @@ def test_info_lists_rotation_flips_per_clip_and_joint(models):
     result = run(os.path.join(models, "BVH/01_01.bvh"), "--info")
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
-    head = lines.index("      rotation flips: 14 sign (consecutive keys q, -q), 5 jumps "
-                       "(> 30 deg between consecutive keys) in 6 joints")
+    rule = "keys turning > 15x the joint's nearby median speed and > 2700 deg/s"
+    head = lines.index(f"      rotation flips: 14 sign (consecutive keys q, -q), 9 jumps ({rule}) in 10 joints")
     assert lines[head - 1].startswith("      scale keys:")          # under its clip
-    listed = [line.split() for line in lines[head + 1:head + 8]]
+    listed = [line.split() for line in lines[head + 1:head + 12]]
+    # the jumps: the T-pose first frame (0.0083 s) and one toe stepping 24 deg in a frame
     assert [(w[0], w[1], w[2]) for w in listed] == [
-        ("Hips", "sign", "2"), ("LeftArm", "jump", "1"), ("LeftForeArm", "sign", "12"),
+        ("Hips", "sign", "2"), ("LeftToeBase", "jump", "1"), ("RightLeg", "jump", "1"),
+        ("Neck1", "jump", "1"), ("LeftArm", "jump", "1"), ("LeftForeArm", "sign", "12"),
         ("LeftForeArm", "jump", "1"), ("LeftFingerBase", "jump", "1"), ("RightArm", "jump", "1"),
-        ("RThumb", "jump", "1")]
+        ("RightFingerBase", "jump", "1"), ("RThumb", "jump", "1")]
     assert lines[head + 1].strip().startswith("Hips") and "at 9.2916, 16.6666 s" in lines[head + 1]
-    assert "at 0.0083, 0.5500, 6.0250, 6.3250, 10.2500, ... s" in lines[head + 3]   # first 5 times
-    assert "(largest 136.2 deg)" in lines[head + 4]
-    assert lines[head + 8].startswith("meshes:")
-    assert ("rotation jumps over 30 deg between consecutive keys: LeftArm (1), LeftForeArm (1), "
-            "LeftFingerBase (1), RightArm (1), RThumb (1)") in result.stdout
+    assert "at 11.1333 s (largest 23.8 deg)" in lines[head + 2]
+    assert "at 0.0083, 0.5500, 6.0250, 6.3250, 10.2500, ... s" in lines[head + 6]   # first 5 times
+    assert "(largest 136.2 deg)" in lines[head + 7]
+    assert lines[head + 12].startswith("meshes:")
+    assert (f"rotation jumps ({rule}): LeftToeBase (1), RightLeg (1), Neck1 (1), LeftArm (1), "
+            "LeftForeArm (1), LeftFingerBase (1), RightArm (1), RightFingerBase (1) and 1 more") in result.stdout
 
 
 def test_info_lists_no_flips_for_a_clean_clip():

@@ -100,7 +100,10 @@ def test_hud_text(viewer):
     text = viewer.hud_text()
     assert "clip [0] Motion" in text and "/ 30.680 s" in text
     assert "frame " in text and "speed +1.00x" in text and "loop" in text and "playing" in text
-    assert "Animation" in text and "Hierarchy" in text
+    assert text.startswith("Boxing_Toes.bvh   FPS")
+    assert "Animation" not in text                      # the timings: in the profiling overlay (F3)
+    viewer.overlays.profile = True
+    assert "Animation" in viewer.profile_text() and "Hierarchy" in viewer.profile_text()
     viewer.input.press("P")
     viewer.tick(1 / 60)
     assert "bind (rest) pose" in viewer.hud_text()
@@ -135,6 +138,9 @@ def test_dropping_a_bad_file_keeps_the_model_playing(viewer, tmp_path):
     assert viewer.playback().seconds > seconds             # still playing
     for _ in range(int(9 * 60)):
         viewer.tick(1 / 60)
+    assert viewer.status.startswith("error: ")              # it stays until dismissed
+    viewer.input.press("BACKSPACE")
+    viewer.tick(1 / 60)
     assert viewer.status == ""                              # the message goes away
 
 
@@ -194,3 +200,111 @@ def test_crowd_grid_phases_and_keys():
         assert np.all(np.isfinite(group.world[:group.count]))
     finally:
         v.close()
+
+
+# --- F5 keeps the working state (issue 12 item 5) ------------------------------------------------
+
+MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips: reference, walk, ...
+
+
+def _reload(viewer):
+    viewer.input.press("F5")
+    viewer.tick(0.0)
+    viewer._future.result(timeout=60)
+    viewer.tick(0.0)
+    assert viewer.status == "" and viewer._future is None
+
+
+def _camera_view(camera):
+    return (tuple(camera.position), camera.yaw, camera.pitch, camera.mode, tuple(camera.target),
+            camera.distance, camera.near, camera.far, camera.fov_y_degrees)
+
+
+def test_f5_keeps_the_working_state():
+    from game.ui import bindings, camera_math
+    if not os.path.isfile(MAN):
+        pytest.fail(f"{MAN} is missing: install the Debian package assimp-testmodels (./test.sh does)")
+    v = Viewer(MAN, synchronous=True, crowd=3)
+    try:
+        v.ui.set_size(800, 600)
+        v.ui.choose_clip(1)                                   # "walk"
+        v.step_once(0.0)
+        playback = v.playback()
+        playback.seconds, playback.playing, playback.speed, playback.loop = 0.7, False, -1.5, False
+        v.select_joint("RightLeg")
+        v.ui.trail_shown = False
+        v.overlays.weights, v.overlays.bones, v.overlays.profile = True, False, True
+        v.world.store.crossfade, v.world.store.in_place = 0.5, True
+        camera_math.set_mode(v.camera, "orbit")
+        v.camera.yaw, v.camera.distance = 1.25, 42.0
+        camera_math.sync_eye(v.camera)
+        view, old_group = _camera_view(v.camera), playback.slot.group
+        _reload(v)
+        playback = v.playback()
+        assert playback.slot.group is not old_group                      # really a new model
+        assert v.model.clips[playback.clip].name == "walk" and playback.clip == 1
+        assert playback.seconds == pytest.approx(0.7)
+        assert (playback.playing, playback.speed, playback.loop) == (False, -1.5, False)
+        assert v.model.skeleton.names[v.ui.selected_joint()] == "RightLeg"
+        assert v.ui.user_selected and v.ui.inspector_shown and not v.ui.trail_shown
+        assert (v.overlays.weights, v.overlays.bones, v.overlays.profile) == (True, False, True)
+        assert (v.world.store.crossfade, v.world.store.in_place) == (0.5, True)
+        assert _camera_view(v.camera) == view
+        assert v.crowd_size == 3 and len(v.crowd) == 2
+        group = playback.slot.group
+        assert list(group.clip[:group.count]) == [1, 1, 1]                 # the crowd plays it too
+        v.step_once(1 / 60)                                                 # and the reloaded state runs
+        assert playback.seconds == pytest.approx(0.7) and "RightLeg" in v.hud_text()
+        v.input.press(bindings.key_for("playback.pause"))
+        v.step_once(0.1)
+        assert playback.seconds == pytest.approx(0.7 - 0.15)
+    finally:
+        v.close()
+
+
+def _bvh_with(path, frames=None, rename=None):
+    """Boxing_Toes.bvh written to ``path``: its first ``frames`` frames, a joint renamed."""
+    lines = open(BOXING).read().split("\n")
+    start = lines.index("MOTION") + 3
+    if frames is not None:
+        lines = lines[:start] + lines[start:start + frames] + [""]
+        lines[start - 2] = f"Frames:    {frames}"
+    text = "\n".join(lines)
+    if rename is not None:
+        text = text.replace(f"JOINT {rename[0]}\n", f"JOINT {rename[1]}\n")
+    path.write_text(text)
+
+
+def test_f5_clamps_the_time_and_forgets_what_the_new_file_lacks(tmp_path):
+    path = tmp_path / "boxing.bvh"
+    _bvh_with(path)
+    v = Viewer(str(path), synchronous=True)
+    try:
+        playback = v.playback()
+        playback.seconds, playback.playing = 20.0, False
+        v.select_joint("Head")
+        v.camera.yaw = 0.4
+        _bvh_with(path, frames=101, rename=("Head", "Skull"))           # 1 s long, no "Head"
+        _reload(v)
+        playback = v.playback()
+        assert playback.duration == pytest.approx(1.0)
+        assert playback.seconds == pytest.approx(1.0) and not playback.playing     # clamped, still paused
+        assert v.model.clips[playback.clip].name == "Motion"
+        assert "Head" not in v.model.skeleton.names and not v.ui.user_selected     # nothing selected
+        assert v.camera.yaw == 0.4
+    finally:
+        v.close()
+
+
+def test_a_dropped_file_starts_fresh(viewer):
+    playback = viewer.playback()
+    playback.seconds, playback.playing = 12.0, False
+    viewer.select_joint("Head")
+    viewer.input.press("F5")
+    viewer.tick(0.0)                                   # a reload under way ...
+    viewer.input.dropped.append(BOXING)                # ... replaced by a drop: nothing is kept
+    viewer.tick(0.0)
+    viewer._future.result(timeout=60)
+    viewer.tick(0.0)
+    playback = viewer.playback()
+    assert playback.seconds < 1.0 and playback.playing and not viewer.ui.user_selected

@@ -1,12 +1,19 @@
 """The window's handlers in game/app/window.py, driven by a fake window and
-viewer: what they record into the viewer's InputState.
+viewer: what they record into the viewer's InputState; then, on a real
+headless window and viewer, what happens when a callback raises (logged,
+shown, on stderr, the model keeps playing) and the title after a drop.
 
 Positions are framebuffer pixels, deltas window pixels.  pyglet is imported
-headless (EGL), as the offscreen render tests do; no window is opened.
+headless (EGL), as the offscreen render tests do; the X11 window itself is
+tested in tests/app/test_xdnd.py.
 """
+import os
+
 import pytest
 
 from components.view.input_state import InputState
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 # --- the window's handlers --------------------------------------------------
 
@@ -136,3 +143,128 @@ def test_keys_with_ctrl_and_the_extra_names(app):
     assert "CTRL+UP" not in viewer.input.held
     handlers.on_key_press(key.ESCAPE, key.MOD_CTRL)
     assert win.closed
+
+
+# --- errors of the callbacks, the title (a real headless window and viewer) ------------
+
+BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
+
+
+class FakeClock:
+    """Seconds advancing 1/60 per reading (the window reads it once a frame)."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        self.now += 1.0 / 60.0
+        return self.now
+
+
+@pytest.fixture(scope="module")
+def offscreen(app):
+    from game.app import screenshot
+    win = screenshot.offscreen_window(320, 240)
+    win._enable_event_queue = False       # events dispatched at once, as in pyglet.app.run
+    yield win
+    win.close()
+
+
+@pytest.fixture
+def running(app, offscreen, tmp_path, monkeypatch):
+    """(handlers, viewer): the real viewer on Boxing_Toes.bvh in the headless
+    window, errors to stderr, the log in ``tmp_path/log``."""
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
+    monkeypatch.setenv("VIEWER_LOG_DIR", str(tmp_path / "log"))
+    viewer = Viewer(BOXING, synchronous=True)
+    viewer.on_error = app._to_stderr
+    handlers = app.ViewerWindow(offscreen, viewer, RenderSystem(viewer.world.store, offscreen),
+                                clock=FakeClock())
+    yield handlers, viewer
+    offscreen.remove_handlers(handlers)
+    viewer.close()
+
+
+def test_a_handler_that_raises_is_logged_shown_and_the_model_keeps_playing(app, running, tmp_path,
+                                                                          capsys):
+    import pyglet
+    handlers, viewer = running
+    handlers.window.dispatch_event("on_draw")
+    seconds = viewer.playback().seconds
+
+    def broken(name):
+        raise RuntimeError("boom in press")
+    viewer.input.press = broken
+    handlers.window.dispatch_event("on_key_press", pyglet.window.key.W, 0)     # through pyglet: no raise
+    log = tmp_path / "log" / "viewer.log"
+    line = f"window: on_key_press: internal error: RuntimeError: boom in press (traceback in {log})"
+    assert viewer.status == f"error: {line}"
+    assert capsys.readouterr().err == f"main.py: error: {line}\n"           # at once
+    text = log.read_text()
+    assert "Traceback (most recent call last)" in text and "in on_key_press" in text
+    assert "RuntimeError: boom in press" in text
+    for _ in range(3):
+        handlers.window.dispatch_event("on_draw")
+    assert viewer.playback().seconds == pytest.approx(seconds + 3 / 60)      # still playing
+    assert viewer.status == f"error: {line}"                               # still shown
+    handlers.window.dispatch_event("on_key_press", pyglet.window.key.W, 0)   # the same again:
+    assert capsys.readouterr().err == "" and log.read_text() == text         # logged once
+
+
+def test_a_broken_frame_is_reported_once_and_the_next_frame_runs(app, running, tmp_path, capsys):
+    handlers, viewer = running
+    draw, calls = handlers.renderer.draw, []
+
+    def once_broken(*args):
+        calls.append(len(calls))
+        if len(calls) == 1:
+            raise ValueError("bad frame")
+        return draw(*args)
+    handlers.renderer.draw = once_broken
+    seconds = viewer.playback().seconds
+    handlers.window.dispatch_event("on_draw")
+    handlers.window.dispatch_event("on_draw")
+    assert calls == [0, 1] and viewer.playback().seconds > seconds
+    assert viewer.status.startswith("error: window: on_draw: internal error: ValueError: bad frame")
+    assert "ValueError: bad frame" in (tmp_path / "log" / "viewer.log").read_text()
+
+
+def test_the_title_names_the_file_once_a_drop_loads(app, running, monkeypatch):
+    """(The headless window has no title: its set_caption is recorded here;
+    the X11 title is read back in tests/app/test_xdnd.py.)"""
+    handlers, viewer = running
+    titles = []
+    monkeypatch.setattr(handlers.window, "set_caption", titles.append)
+    other = os.path.join(ROOT, "assets", "models", "01_01.bvh")
+    handlers.window.dispatch_event("on_draw")
+    assert titles == [app.caption(BOXING)]
+    handlers.window.dispatch_event("on_file_drop", 10, 10, [other])
+    handlers.window.dispatch_event("on_draw")                    # starts loading it
+    assert titles == [app.caption(BOXING)]                      # not open yet
+    viewer._future.result(timeout=120)
+    handlers.window.dispatch_event("on_draw")
+    handlers.window.dispatch_event("on_draw")
+    assert viewer.path == other and titles == [app.caption(BOXING), app.caption(other)]
+    assert app.caption(other) == "Skeletal animation viewer - " + other
+
+
+def test_pyglets_own_handlers_are_guarded_once_reported(app):
+    """GuardedWindow: an error of a handler pyglet calls (not ours) is
+    reported; without ``report`` it propagates as in pyglet."""
+    import pyglet
+    win = app.GuardedWindow(64, 48, visible=False)
+    win._enable_event_queue = False
+    try:
+        def broken_resize(width, height):
+            raise KeyError("pyglet's")
+        win.push_handlers(on_resize=broken_resize)
+        with pytest.raises(KeyError):
+            win.dispatch_event("on_resize", 64, 48)
+        reports = []
+        win.report = lambda where, exc: reports.append((where, type(exc).__name__))
+        win.dispatch_event("on_resize", 64, 48)
+        assert reports == [("pyglet on_resize", "KeyError")]
+        assert isinstance(win, pyglet.window.Window)
+    finally:
+        win.close()

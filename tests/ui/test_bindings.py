@@ -45,6 +45,8 @@ ORIGINAL_KEYS = {
     "overlay.help": ("H", "F1"), "app.reload": ("F5",), "app.crowd_remove": ("COMMA",),
     "app.crowd_add": ("PERIOD",), "app.quit": ("ESCAPE",),
 }
+# Keys added since (issue 12): the profiling overlay, dismissing an error message.
+ADDED_KEYS = {"overlay.profile": ("F3",), "app.dismiss": ("BACKSPACE",)}
 ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
     "camera.look": ("RIGHT", "drag", ""), "camera.orbit": ("LEFT", "drag", ""),
     "camera.pan": ("MIDDLE", "drag", ""), "camera.zoom": ("WHEEL", "turn", ""),
@@ -56,7 +58,7 @@ ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
 # --- the table's shape -------------------------------------------------------------------------
 
 def test_the_keys_are_the_ones_the_viewer_always_had():
-    assert {b.action: b.keys for b in KEYS} == ORIGINAL_KEYS
+    assert {b.action: b.keys for b in KEYS} == {**ORIGINAL_KEYS, **ADDED_KEYS}
     assert {b.action: (b.keys[0], b.gesture, b.place) for b in MOUSE} == ORIGINAL_MOUSE
     assert [b.action for b in BINDINGS if b.device == "drop"] == ["app.open"]
 
@@ -177,7 +179,8 @@ def test_the_dispatch_tables_are_the_tables_keys():
             camera_control.FAST_KEY) == ("C", "R", "F", "SHIFT")
     assert overlay_control.TOGGLES == {"Z": "wireframe", "V": "xray", "K": "weights", "M": "mesh",
                                        "J": "joints", "B": "bones", "N": "names", "X": "axes",
-                                       "G": "grid", "U": "hud", "H": "help", "F1": "help"}
+                                       "G": "grid", "U": "hud", "H": "help", "F1": "help",
+                                       "F3": "profile"}
     assert overlay_control.SELECT_STEPS == {"PAGEUP": -1, "PAGEDOWN": 1}
     assert set(playback_control.ACTIONS) == {"SPACE", "LEFT", "RIGHT", "UP", "PLUS", "DOWN", "MINUS",
                                              "HOME", "END", "BRACKETLEFT", "BRACKETRIGHT", "L", "P"}
@@ -210,7 +213,7 @@ def _state(viewer):
             round(cam.distance, 9), cam.mode, tuple(np.round(cam.target, 9)),
             dataclasses.astuple(viewer.overlays),
             (playback.clip, round(playback.seconds, 9), playback.speed, playback.playing, playback.loop),
-            (store.crossfade, store.in_place), viewer.crowd_size, viewer._loading_path,
+            (store.crossfade, store.in_place), viewer.crowd_size, viewer._loading_path, viewer.status,
             (ui.clip_list.is_open, ui.clip_list.highlight, ui.inspector_shown, ui.trail_shown))
 
 
@@ -232,6 +235,10 @@ def _setup(viewer, action):
         ui.clip_list.open(2, ui.list_layout.visible)              # room to move either way
     if action == "app.crowd_remove":
         viewer.resize_crowd(11)
+    if action == "overlay.weights":
+        viewer.ui.user_selected = True             # K shows the selected joint's weights
+    if action == "app.dismiss":
+        viewer.show_error("an error to dismiss")
     if action == "select.parent":
         _select_joint_with(viewer, lambda tree, j: tree.parent[j] >= 0)
     if action == "select.child":

@@ -67,8 +67,16 @@ def test_hit(layout, x, y, what):
 
 def test_frame_label():
     # 0.1 * 3 is 0.30000000000000004: still frame 3
-    assert timeline.frame_label(0.1 * 3, 2.0, 0.1) == "frame 3 / 20   0.300 / 2.000 s"
-    assert timeline.frame_label(0.0, 0.0, 1 / 30) == "frame 0 / 0   0.000 / 0.000 s"
+    assert timeline.frame_label(0.1 * 3, 2.0, 0.1) == "frame 3 of 0-20   0.300 / 2.000 s"
+    assert timeline.frame_label(0.0, 0.0, 1 / 30) == "frame 0 of 0-0   0.000 / 0.000 s"
+
+
+def test_the_last_frame_reads_as_the_end_of_a_range_counted_from_0():
+    # 2 s at 10 frames/s: 21 frames, 0..20; at the end the label says frame 20 of 0-20
+    # (not "20 / 20", which reads as the 20th of 20 frames), as the HUD does
+    from game.ui import hud
+    assert timeline.frame_label(2.0, 2.0, 0.1) == "frame 20 of 0-20   2.000 / 2.000 s"
+    assert timeline.frame_label(2.0, 2.0, 0.1).startswith(hud.frame_text(2.0, 2.0, 0.1))
 
 
 def test_frame_label_of_a_real_clip():
@@ -77,7 +85,7 @@ def test_frame_label_of_a_real_clip():
     model = load_model(BVH)
     library = ClipLibrary.for_model(model)
     text = timeline.frame_label(1.0, float(library.durations[0]), float(library.frame_seconds[0]))
-    assert text == "frame 120 / 2751   1.000 / 22.925 s"
+    assert text == "frame 120 of 0-2751   1.000 / 22.925 s"
 
 
 # --- key ticks
@@ -139,10 +147,11 @@ def test_ticks_of_a_real_joint(layout):
 # --- flip marks
 
 def test_flip_pixels_per_kind_and_joint(layout):
-    # joint 1: sign flip at 0.25 s and a 60 deg jump at 0.5 s; joint 3: sign flip at 1.0 s
+    # joint 1: sign flip at 0.25 s and a jump (60 deg in 0.01 s) at 0.5 s; joint 3: sign flip at 1.0 s
     z = (0, 0, 1)
     clip = builders.clip(1.0, rotation={
-        1: ([0.0, 0.25, 0.5], [axis_angle(z, 0), -axis_angle(z, 0), -axis_angle(z, 60)]),
+        1: ([0.0, 0.25, 0.49, 0.5], [axis_angle(z, 0), -axis_angle(z, 0), -axis_angle(z, 0),
+                                     -axis_angle(z, 60)]),
         3: ([0.0, 1.0], [axis_angle(z, 0), -axis_angle(z, 1)])})
     table = diagnostics.rotation_flips(clip)
     everything = timeline.flip_pixels(layout, table, 1.0)

@@ -279,18 +279,46 @@ def test_a_click_on_a_joint_selects_it_and_shows_the_inspector(cmu):
     assert lines[0].startswith("LeftForeArm") and "LeftArm" in lines[1] and "LeftHand" in lines[2]
 
 
-def test_a_click_on_empty_space_keeps_the_selection(cmu):
-    pause_at(cmu, 5.0)
-    cmu.select_joint("Head")
-    cmu.ui.inspector_shown = False
-    visible = cmu.model.skeleton.visible_indices()
-    pixels = camera_math.project(view_proj(cmu), group_of(cmu).world[0, visible, :3, 3].astype(float), W, H)
+def _empty_pixel(viewer):
+    """A pixel far (> 100 px) from every joint of the first character."""
+    visible = viewer.model.skeleton.visible_indices()
+    pixels = camera_math.project(view_proj(viewer), group_of(viewer).world[0, visible, :3, 3].astype(float),
+                                 W, H)
     x, y = 40.0, H - 40.0
     assert np.hypot(pixels[:, 0] - x, pixels[:, 1] - y).min() > 100
+    return x, y
+
+
+def test_a_click_on_empty_space_deselects(cmu):
+    pause_at(cmu, 5.0)
+    cmu.select_joint("Head")                        # selected, inspector and trail shown
+    cmu.overlays.weights = True
+    assert cmu.ui.user_selected and cmu.overlays.has_selection
+    x, y = _empty_pixel(cmu)
     cmu.input.clicks.append((x, y))
     cmu.step_once(0.0)
-    assert selected_name(cmu) == "Head" and not cmu.ui.inspector_shown
+    assert not cmu.ui.user_selected and not cmu.overlays.has_selection
+    assert not cmu.ui.inspector_shown and not cmu.ui.trail_shown and not cmu.overlays.weights
+    assert cmu.ui.trail() is None
     assert cmu.ui.click(x, y) is False
+    # nothing selected: orbit turns around the model again, not the head
+    focus, _ = cmu.ui.camera_points()
+    centre = (cmu.camera.bounds_low + cmu.camera.bounds_high) / 2
+    assert focus == pytest.approx(centre)
+
+
+def test_a_click_on_the_inspector_panel_keeps_the_selection(cmu):
+    pause_at(cmu, 5.0)
+    cmu.select_joint("Head")
+    x, y = _empty_pixel(cmu)
+    cmu.ui.panel_rect = (x - 10, y - 10, 200, 100)  # where the renderer drew the panel
+    cmu.input.clicks.append((x, y))
+    cmu.step_once(0.0)
+    assert cmu.ui.user_selected and cmu.ui.inspector_shown and selected_name(cmu) == "Head"
+    cmu.ui.inspector_shown = False                  # no panel shown: the same click deselects
+    cmu.input.clicks.append((x, y))
+    cmu.step_once(0.0)
+    assert not cmu.ui.user_selected
 
 
 def test_a_click_picks_with_the_camera_of_that_step(cmu):
@@ -550,7 +578,7 @@ def test_selecting_an_unknown_joint_reports_it_and_keeps_running(cmu):
     for _ in range(10):
         assert cmu.tick(STEP) == 1
     assert playback.playing and playback.seconds == pytest.approx(start + 10 * STEP)
-    assert "NoSuchJoint" in cmu.status              # still shown (for ERROR_SECONDS)
+    assert "NoSuchJoint" in cmu.status              # still shown (until dismissed)
 
 
 def test_select_at_start_shows_the_joint_with_inspector_and_trail():

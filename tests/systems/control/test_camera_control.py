@@ -186,7 +186,7 @@ def test_frame_bounds_pose_home_and_scale():
     cm.frame_bounds(cam, low, high)
     size = math.sqrt(12)
     distance = cm.FRAME_MARGIN * (size / 2) / math.sin(math.radians(25))
-    assert cam.yaw == 0.0 and cam.pitch == pytest.approx(math.radians(-15))
+    assert cam.yaw == 0.0 and cam.pitch == pytest.approx(math.radians(-20))
     assert np.linalg.norm(cam.position - [0, 1, 0]) == pytest.approx(distance)
     assert cam.position[1] > 1 and cam.position[2] > 0      # above, on the +Z side
     assert cam.near == pytest.approx(size / 1000)

@@ -345,3 +345,72 @@ def test_screenshot_with_select_shows_the_inspector(window, tmp_path):
     panel = blended(ui_draw.PANEL_COLOR, _background())
     assert near(selected[corner], panel, 3).mean() > 0.4 and near(plain[corner], panel, 3).mean() < 0.01
     assert np.count_nonzero(np.all(selected[corner] > 150, axis=-1)) > 200
+
+
+def test_the_selected_joint_is_drawn_over_the_joint_in_front_of_it(window, cmu):
+    """Issue 12: the selected joint could hide behind its neighbours.  The
+    camera looks along the forearm from beyond the hand, so the hand's cube
+    covers the forearm's; selected, the forearm's magenta cube shows."""
+    from systems.render.skeleton import SELECTED_COLOR
+    viewer, renderer = cmu
+    overlays = viewer.overlays
+    overlays.bones = overlays.grid = overlays.mesh = False
+    viewer.playback().seconds = 4.0
+    viewer.step_once(0.0)
+    group, names = viewer.playback().slot.group, viewer.model.skeleton.names
+    back = group.world[0, names.index("LeftForeArm"), :3, 3].astype(np.float64)
+    front = group.world[0, names.index("LeftHand"), :3, 3].astype(np.float64)
+    along = (back - front) / np.linalg.norm(back - front)        # the view: through the hand
+    camera = viewer.camera
+    camera_math.set_mode(camera, "orbit")
+    camera.target, camera.distance = back, 4.0 * float(np.linalg.norm(back - front))
+    camera.pitch, camera.yaw = float(np.arcsin(along[1])), float(np.arctan2(-along[0], -along[2]))
+    camera_math.sync_eye(camera)
+    assert camera_math.forward(camera) == pytest.approx(along)
+    x, y, _ = joint_pixel(viewer, "LeftForeArm")
+    hx, hy, _ = joint_pixel(viewer, "LeftHand")
+    assert np.hypot(x - hx, y - hy) < 1.0                        # one behind the other
+    box = (slice(int(y) - 2, int(y) + 3), slice(int(x) - 2, int(x) + 3))
+
+    def magenta(image):
+        r, g, b = (image[..., k].astype(float) for k in range(3))
+        ratio = np.asarray(SELECTED_COLOR) / SELECTED_COLOR[0]
+        return (r > 60) & (np.abs(g - ratio[1] * r) < 0.08 * r + 6) & (np.abs(b - ratio[2] * r) < 0.08 * r + 6)
+
+    plain = render(window, viewer, renderer)
+    assert (np.abs(plain[box] - rgb(_background())).sum(axis=-1) > 30).all()   # the hand's cube is there
+    assert not magenta(plain[box]).any()
+    viewer.select_joint("LeftForeArm")
+    viewer.ui.inspector_shown = viewer.ui.trail_shown = False
+    lit = render(window, viewer, renderer)
+    assert magenta(lit[box]).all()                               # the forearm shows through the hand
+    viewer.select_joint("LeftHand")                              # the front one: lit as before
+    viewer.ui.inspector_shown = viewer.ui.trail_shown = False
+    assert magenta(render(window, viewer, renderer)[box]).all()
+
+
+def test_the_profiling_overlay_is_drawn_bottom_right_only_while_on(window, cmu):
+    """F3's overlay (off by default): a box of text at the bottom right, above the timeline."""
+    from game.ui import timeline
+    viewer, renderer = cmu
+    viewer.overlays.grid = viewer.overlays.mesh = viewer.overlays.joints = viewer.overlays.bones = False
+    viewer.step_once(0.0)
+    viewer.frame_timings, viewer.render_ms = {"Animation": 0.001, "Hierarchy": 0.002}, 1.5
+
+    def draw():
+        import pyglet
+        window.switch_to()
+        renderer.draw(W, H, "", "", viewer.ui, viewer.profile_text())
+        data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data().get_data("RGBA", W * 4)
+        return np.frombuffer(data, np.uint8).reshape(H, W, 4)[..., :3].astype(int)
+
+    top = int(timeline.TimelineLayout(W, H).top)
+    corner = (slice(top + 12, top + 120), slice(W - 250, W - 12))
+    off = draw()
+    assert viewer.profile_text() == ""
+    assert (np.abs(off[corner] - rgb(_background())).sum(axis=-1) < 10).all()
+    viewer.overlays.profile = True
+    on = draw()
+    text = on[corner].max(axis=-1) > 180                       # light text on the dark box
+    assert text.sum() > 200
+    assert (np.abs(on[:, : W // 2] - off[:, : W // 2]).sum(axis=-1) > 0).sum() == 0   # nothing else moved
