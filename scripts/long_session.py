@@ -389,7 +389,7 @@ def cycle_world(path: str) -> None:
     from game.app.world import World
     from game.io.load import load_model
     model = load_model(path)
-    world = World()
+    world = World(reference=False)          # the compiled kernels: what the viewer runs once ready
     try:
         character = world.spawn(model)
         world.step(STEP)

@@ -59,11 +59,13 @@ def sample_model() -> Model:
     skeleton = Skeleton(names, np.array([-1, 0, 1], np.int32), np.zeros((count, 3)),
                         np.tile([1.0, 0.0, 0.0, 0.0], (count, 1)), np.ones(count), eye.copy(), eye,
                         np.zeros(count, bool), np.array([False, False, True]), np.zeros(count, bool))
-    uneven, grid = [0.0, 0.1, 0.5, 1.0], np.linspace(0.0, 1.0, 5)
-    clips = [Clip(name, 1.0, 25.0, False, _tracks([0, 1], times, np.linspace(0, 1, 3 * len(times)).reshape(-1, 3)),
-                  _tracks([0, 1], times, _turns(len(times))),
-                  _tracks([0, 1], times, np.linspace(1, 2, len(times))[:, None]))
-             for name, times in (("uneven", uneven), ("grid", grid))]
+    clips = []
+    for name, times in (("uneven", [0.0, 0.1, 0.5, 1.0]), ("grid", np.linspace(0.0, 1.0, 5))):
+        keys = len(times)
+        clips.append(Clip(name, 1.0, 25.0, False,
+                          _tracks([0, 1], times, np.linspace(0.0, 1.0, 3 * keys).reshape(keys, 3)),
+                          _tracks([0, 1], times, _turns(keys)),
+                          _tracks([0, 1], times, np.linspace(1.0, 2.0, keys)[:, None])))
     return Model("game.anim.warm", skeleton, clips, [])
 
 

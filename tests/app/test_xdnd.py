@@ -31,6 +31,8 @@ DROPPED = os.path.join(MODELS, "Boxing_Toes.bvh")
 DROPPED_TOO = os.path.join(MODELS, "animation_with_skeleton.fbx")
 CLOSING = "driver: closing the window"
 STEPS = 600            # pump steps at most per exchange (each waits <= 0.05 s for X)
+LOAD_SECONDS = 100     # a load's time at most (they take a second or two)
+HANG_SECONDS = 240     # the driver dumps its threads' stacks and exits after this long
 
 
 # --- the tests (pytest side) ------------------------------------------------------------
@@ -61,8 +63,8 @@ def drive(display, tmp_path, *args):
     env = dict(os.environ, DISPLAY=display, PYTHONPATH=ROOT, VIEWER_LOG_DIR=str(tmp_path / "log"))
     env.pop("WAYLAND_DISPLAY", None)
     result = subprocess.run([sys.executable, os.path.abspath(__file__), *args], cwd=ROOT, env=env,
-                            capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stderr[-3000:]
+                            capture_output=True, text=True, timeout=HANG_SECONDS + 60)
+    assert result.returncode == 0, result.stderr[-6000:]
     return json.loads(result.stdout.strip().splitlines()[-1]), result.stderr
 
 
@@ -194,7 +196,8 @@ def loaded(handlers) -> None:
     """Wait for the background load, then one frame installs it."""
     viewer = handlers.viewer
     if viewer._future is not None:
-        concurrent.futures.wait([viewer._future], timeout=300)
+        done, _ = concurrent.futures.wait([viewer._future], timeout=LOAD_SECONDS)
+        assert done, f"{viewer._loading_path} did not load within {LOAD_SECONDS} s"
     handlers.window.draw(1 / 60)
 
 
@@ -275,5 +278,7 @@ def bad(path: str) -> dict:
 
 
 if __name__ == "__main__":
+    import faulthandler
+    faulthandler.dump_traceback_later(HANG_SECONDS, exit=True)       # a hang shows where
     mode, *arguments = sys.argv[1:]
     print(json.dumps({"drops": drops, "bad": bad}[mode](*arguments)), flush=True)
