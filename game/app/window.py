@@ -358,7 +358,20 @@ def finish(handlers: ViewerWindow) -> int:
     viewer = handlers.viewer
     handlers.window.close()               # closed already after pyglet's loop: nothing happens
     viewer.close()
+    _kernels_settled()
     return 1 if viewer.error else 0
+
+
+KERNELS_EXIT_SECONDS = 10.0     # how long the exit waits for the background kernel job
+
+
+def _kernels_settled() -> None:
+    """Let the background kernel job (game/anim/warm.py, stopped by
+    viewer.close) end before the interpreter does: a daemon thread frozen at
+    exit in the middle of an import keeps the import lock, and pyglet's GL
+    objects, deleted at exit, import in their ``__del__``: the process hung."""
+    from game.anim import warm
+    warm.wait(KERNELS_EXIT_SECONDS)
 
 
 def run(path: str, clip_key=None, crowd: int = 1, crossfade: float = CROSSFADE_SECONDS,
