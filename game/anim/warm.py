@@ -130,16 +130,17 @@ def compile_and_load(command=COMMAND) -> None:
 
 
 def _without_collection_pauses(work) -> None:
-    """Run ``work`` with the cyclic garbage collector off, then freeze what
-    exists: numba's import and cache loading make enough objects to start a
-    full collection, which holds the interpreter lock (and so the window's
-    frame) for ~0.2 s in the viewer; frozen, they are never traversed again."""
+    """Run ``work`` with the cyclic garbage collector off (numba's import and
+    cache loading make many objects; a collection in the middle would hold
+    the interpreter lock, and so the window's frame).  Not frozen afterwards:
+    ``gc.freeze`` would also keep whatever cyclic garbage exists at that moment
+    (an old model's arrays and import mapping) alive for good; the price is
+    one later full collection of numba's objects (~0.2 s, once)."""
     enabled = gc.isenabled()
     gc.disable()
     try:
         work()
     finally:
-        gc.freeze()
         if enabled:
             gc.enable()
 

@@ -158,3 +158,20 @@ def test_a_failed_compile_stays_on_numpy_and_says_so(switch, mocap, capsys):
     assert err.startswith("main.py: compiled kernels unavailable, staying on numpy: ")
     assert "exited with status 1: numba: not installed" in err and "\n" not in err
     assert np.array_equal(_pose(mocap, None), _pose(mocap, True))
+
+
+def test_loading_the_kernels_keeps_no_garbage_alive():
+    """Cyclic garbage that exists while the kernels load is still collected
+    afterwards (a frozen heap kept an old model's import mapping for good)."""
+    import gc
+    import weakref
+
+    class Node:
+        pass
+    node = Node()
+    node.loop = node
+    alive = weakref.ref(node)
+    del node
+    warm._without_collection_pauses(lambda: None)
+    gc.collect()
+    assert alive() is None
