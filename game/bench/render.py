@@ -7,6 +7,13 @@ animation, hierarchy, camera and control systems) and the renderer's draw
 in one instanced draw, all bones in one line draw, HUD), then ``glFinish``
 so the GPU's (here: the CPU rasteriser's) work is inside the time.  The
 window's buffer swap is not included.
+
+"text ms": the HUD pass alone (lay out + draw + ``glFinish``) per frame,
+replayed over the same frames' HUD texts after the run: line by line as the
+renderer does it (systems/render/text.py ``Hud``: only changed lines laid out
+again); "whole-HUD ms": the old way's cost on a frame it laid out, the whole
+HUD as one multi-line label laid out again (the old pass did that every 8th
+frame and showed stale text in between).
 """
 from __future__ import annotations
 
@@ -28,24 +35,55 @@ def frame_times(path: str, characters: int, frames: int, size: tuple[int, int]) 
     try:
         renderer = RenderSystem(viewer.world.store)
         window.switch_to()
-        update, draw = [], []
+        update, draw, texts = [], [], []
         for frame in range(frames + 2):                # two warm-up frames
             start = time.perf_counter()
             viewer.tick(1 / 60)
             middle = time.perf_counter()
-            renderer.draw(*window.get_framebuffer_size(), viewer.hud_text(), viewer.status, viewer.ui)
+            texts.append(viewer.hud_text())
+            renderer.draw(*window.get_framebuffer_size(), texts[-1], viewer.status, viewer.ui)
             gl.glFinish()
             end = time.perf_counter()
             if frame >= 2:
                 update.append(middle - start)
                 draw.append(end - middle)
         total = [u + d for u, d in zip(update, draw)]
+        text_ms, whole_ms = hud_text_ms(texts[1:], size[1])
         return {"characters": characters, "renderer": gl.gl_info.get_renderer(),
                 "update_ms": 1e3 * statistics.median(update),
-                "draw_ms": 1e3 * statistics.median(draw), "frame_ms": 1e3 * statistics.median(total)}
+                "draw_ms": 1e3 * statistics.median(draw), "frame_ms": 1e3 * statistics.median(total),
+                "text_ms": text_ms, "whole_hud_ms": whole_ms}
     finally:
         viewer.close()
         window.close()
+
+
+def hud_text_ms(texts: list[str], height: int) -> tuple[float, float]:
+    """Median milliseconds per frame of the HUD text pass over ``texts`` (one
+    HUD text a frame, the first one a warm-up) in a ``height``-pixel
+    framebuffer: line by line (the renderer's ``Hud``) and the whole HUD as
+    one multi-line label laid out again (the old pass, on its layout frames)."""
+    import pyglet
+    from pyglet import gl
+
+    from systems.render.text import MARGIN, Hud
+    hud = Hud()
+    whole = pyglet.text.Label("", x=MARGIN, y=height - MARGIN, anchor_y="top", multiline=True,
+                              width=Hud.WIDTH, **Hud.FONT)
+    lines, wholes = [], []
+    for k, text in enumerate(texts):
+        start = time.perf_counter()
+        hud.draw(text, height)
+        gl.glFinish()
+        middle = time.perf_counter()
+        whole.text = text
+        whole.draw()
+        gl.glFinish()
+        if k:
+            lines.append(middle - start)
+            wholes.append(time.perf_counter() - middle)
+    whole.delete()
+    return 1e3 * statistics.median(lines), 1e3 * statistics.median(wholes)
 
 
 def holds_30_fps(row: dict) -> bool:
@@ -78,9 +116,13 @@ def print_table(command: str, path: str, counts: list[int], frames: int, size) -
     window_note = f"{size[0]}x{size[1]} offscreen"
     print(f"file: {os.path.basename(path)}; {window_note}; median of {frames} frames; renderer: "
           f"{rows[0]['renderer']}")
-    print(f"{'characters':>10} | {'update ms':>9} | {'draw ms':>8} | {'frame ms':>8} | 30 FPS")
+    print(f"{'characters':>10} | {'update ms':>9} | {'draw ms':>8} | {'frame ms':>8} | 30 FPS | "
+          f"{'text ms':>7} | {'whole-HUD ms':>12}")
     for r in sorted(rows + extra, key=lambda r: r["characters"]):
         print(f"{r['characters']:>10} | {r['update_ms']:>9.2f} | {r['draw_ms']:>8.2f} | "
-              f"{r['frame_ms']:>8.2f} | {'yes' if holds_30_fps(r) else 'no'}")
+              f"{r['frame_ms']:>8.2f} | {'yes' if holds_30_fps(r) else 'no':>6} | "
+              f"{r['text_ms']:>7.2f} | {r['whole_hud_ms']:>12.2f}")
+    print("text ms: the HUD's lay-out + draw per frame, changed lines only; whole-HUD ms: the "
+          "same texts laid out as one label (the old pass did that every 8th frame)")
     print(f"holds 30 FPS (frame <= {FRAME_BUDGET_MS:.1f} ms) up to about {best} characters on this machine")
     return 0

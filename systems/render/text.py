@@ -6,7 +6,8 @@ loading, errors; wrapped to the window's width) and the help overlay
 
 Drawn with pyglet labels in the window's projection (window coordinates =
 framebuffer pixels offscreen and without HiDPI).  Labels are laid out again
-only when their text changes, the HUD at most every ``HUD_EVERY_FRAMES``.
+only when their text changes: the HUD line by line (each frame shows that
+frame's HUD), the profiling overlay at most every ``PROFILE_EVERY_FRAMES``.
 """
 from __future__ import annotations
 
@@ -18,37 +19,57 @@ from game.ui import camera_math, timeline
 from game.ui.help import HELP
 from systems.render.per_group import PerGroup
 
-HUD_EVERY_FRAMES = 8     # the HUD's text is laid out again this often (~7 Hz at 60 FPS)
+PROFILE_EVERY_FRAMES = 8  # the profiling overlay is laid out again this often (~7 Hz at 60 FPS)
 MAX_LABELS = 300         # joint-name labels at most (the first character's first joints)
 MARGIN = 10              # pixels from the window's edges to the HUD
 LABEL_OFFSET = 4         # pixels right of and above its joint, a label's origin
 
 
 class Hud:
-    """The HUD's lines at the top left, re-laid out sparingly (pyglet: ~2 ms a time)."""
+    """The HUD's lines at the top left: one pyglet label per line, each laid
+    out again only when its own text changed (the playback line every frame,
+    the static lines never), so every frame shows that frame's text.  The
+    first line (file and FPS, to 0.1) is laid out again when the smoothed
+    FPS figure changes: a short line, ~0.2 ms under llvmpipe."""
+
+    FONT = dict(font_name="monospace", font_size=10, color=(235, 235, 235, 255))
+    WIDTH = 900          # pixels: a longer line wraps below itself, as one label did
 
     def __init__(self):
-        self.label = pyglet.text.Label("", x=MARGIN, y=MARGIN, anchor_y="top", multiline=True, width=900,
-                                       font_name="monospace", font_size=10, color=(235, 235, 235, 255))
-        self._frames = 0
+        self.labels: list[pyglet.text.Label] = []
+        self.relaid = 0                  # lines laid out again by the last set()
+
+    @property
+    def text(self) -> str:
+        """The text the labels hold now, lines joined by newlines."""
+        return "\n".join(label.text for label in self.labels)
 
     def set(self, text: str) -> None:
-        """Lay the HUD out again at most every HUD_EVERY_FRAMES frames (its
-        numbers change every frame; the timeline shows the exact time), at
-        once when its number of lines changes."""
-        self._frames += 1
-        old = self.label.text
-        if text == old:
-            return
-        if old.count("\n") != text.count("\n") or self._frames >= HUD_EVERY_FRAMES:
-            self.label.text = text
-            self._frames = 0
+        """Give each line of ``text`` to its label (lay out only the changed
+        ones); labels are added or dropped when the number of lines changes."""
+        lines = text.split("\n")
+        while len(self.labels) < len(lines):
+            self.labels.append(pyglet.text.Label("", x=MARGIN, y=MARGIN, anchor_y="top", multiline=True,
+                                                 width=self.WIDTH, **self.FONT))
+        for label in self.labels[len(lines):]:
+            label.delete()
+        del self.labels[len(lines):]
+        self.relaid = 0
+        for label, line in zip(self.labels, lines):
+            if label.text != line:
+                label.text = line
+                self.relaid += 1
 
     def draw(self, text: str, height: int) -> None:
-        """``text`` below the top-left corner of a ``height``-pixel framebuffer."""
+        """``text`` below the top-left corner of a ``height``-pixel framebuffer
+        (each line below the previous one's laid-out height)."""
         self.set(text)
-        self.label.x, self.label.y = MARGIN, height - MARGIN
-        self.label.draw()
+        y = height - MARGIN
+        for label in self.labels:
+            if label.position[:2] != (MARGIN, y):
+                label.position = (MARGIN, y, 0)
+            label.draw()
+            y -= label.content_height
 
 
 STATUS_FONT_SIZE = 16   # points, the status line's font
@@ -143,19 +164,32 @@ class HelpOverlay:
             column.draw()
 
 
-class ProfileOverlay(Hud):
+class ProfileOverlay:
     """The profiling overlay (F3): its lines at the bottom right, just above
-    the timeline, on a dark box; re-laid out as sparingly as the HUD."""
+    the timeline, on a dark box; laid out again at most every
+    ``PROFILE_EVERY_FRAMES`` frames (pyglet: ~2 ms a time)."""
 
     WIDTH = 240          # pixels of the text column
     PAD = 6              # pixels between the box's edge and the text
 
     def __init__(self):
-        super().__init__()
         self.label = pyglet.text.Label("", anchor_x="left", anchor_y="bottom", multiline=True,
                                        width=self.WIDTH, font_name="monospace", font_size=10,
                                        color=(235, 235, 235, 255))
         self.box = pyglet.shapes.Rectangle(0, 0, 1, 1, color=(0, 0, 0, 170))
+        self._frames = 0
+
+    def set(self, text: str) -> None:
+        """Lay the text out again at most every PROFILE_EVERY_FRAMES frames
+        (its milliseconds change every frame), at once when its number of
+        lines changes."""
+        self._frames += 1
+        old = self.label.text
+        if text == old:
+            return
+        if old.count("\n") != text.count("\n") or self._frames >= PROFILE_EVERY_FRAMES:
+            self.label.text = text
+            self._frames = 0
 
     def draw(self, text: str, width: int, height: int) -> None:
         """``text`` (game/ui/hud.py ``profile_text``) in a ``width`` x ``height`` framebuffer."""
