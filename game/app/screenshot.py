@@ -51,6 +51,7 @@ def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_
         playback.playing = False
         playback.seconds = min(max(seconds, 0.0), playback.duration)
         viewer.step_once(0.0)
+        viewer.fps = None                 # the HUD says "offscreen", not "FPS -"
         window.switch_to()
         renderer.draw(*window.get_framebuffer_size(), viewer.hud_text(), viewer.status, viewer.ui,
                       viewer.profile_text())

@@ -75,7 +75,8 @@ def hud_text(*, fps: float, file: str | None, playback: Playback | None, model: 
              selected: str | None, weights: bool, notice: str = "", kernels: str | None = None) -> str:
     """The HUD's lines, joined by newlines.
 
-    ``fps``: frames per second (0: not measured yet, shown as "-");
+    ``fps``: frames per second (0: not measured yet, shown as "-"; None: an
+    offscreen screenshot, shown as "offscreen");
     ``file``: the open file's name (None before a model is shown);
     ``playback``: the first character's (None before a model is shown: then
     only the first and last lines), with its ``model`` and ``library``;
@@ -87,7 +88,7 @@ def hud_text(*, fps: float, file: str | None, playback: Playback | None, model: 
     ``kernels``: the compiled kernels' state (game/anim/backend.py's note,
     e.g. compiling in the background), a line of its own when given.
     """
-    rate = f"FPS {fps:5.1f}" if fps else "FPS -"
+    rate = "offscreen" if fps is None else (f"FPS {fps:5.1f}" if fps else "FPS -")
     lines = [f"{file}   {rate}" if file else rate]
     if playback is not None:
         lines.append(playback_line(playback, model, library))

@@ -84,15 +84,19 @@ class RenderSystem:
         camera, overlays = self._view()
         for cache in self.per_group:                # forget groups of a replaced model
             cache.prune(self.store)
+        shown = ui is not None and overlays is not None and ui.inspector_shown
+        panel = ui.panel_lines() if shown else []
+        placed = self.text.layout(overlays, width, height, hud_text, status, profile, panel)
         if camera is not None:
             view_proj = camera_math.projection_matrix(camera, width / height) @ camera_math.view_matrix(camera)
             self._draw_3d(camera, overlays, view_proj, ui)
-            self.text.draw_labels(overlays, self.store, self.skeleton_looks, view_proj, width, height)
+            selected = ui.selected_joint() if ui is not None else -1
+            self.text.draw_labels(overlays, self.store, self.skeleton_looks, view_proj, width, height, selected)
         self.text.draw(overlays, width, height, hud_text, status, profile)
         if ui is not None and overlays is not None:
             if self.ui_draw is None:
                 self.ui_draw = UiDraw(self.window)
-            self.ui_draw.draw_viewer_ui(ui, width, height)
+            self.ui_draw.draw_viewer_ui(ui, width, height, placed.boxes.get("panel"), placed.lines.get("panel", []))
 
     def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray, ui) -> None:
         """The depth-tested passes, in their order (``view_proj``: world -> clip)."""

@@ -15,8 +15,9 @@ import numpy as np
 import pyglet
 
 from components.view.overlays import Overlays
-from game.ui import camera_math, timeline
+from game.ui import camera_math, text_layout, timeline
 from game.ui.help import HELP
+from game.ui.text_layout import wrap_lines  # noqa: F401  (re-exported: the status line's wrapping)
 from systems.render.per_group import PerGroup
 
 PROFILE_EVERY_FRAMES = 8  # the profiling overlay is laid out again this often (~7 Hz at 60 FPS)
@@ -49,8 +50,7 @@ class Hud:
         ones); labels are added or dropped when the number of lines changes."""
         lines = text.split("\n")
         while len(self.labels) < len(lines):
-            self.labels.append(pyglet.text.Label("", x=MARGIN, y=MARGIN, anchor_y="top", multiline=True,
-                                                 width=self.WIDTH, **self.FONT))
+            self.labels.append(pyglet.text.Label("", x=MARGIN, y=MARGIN, anchor_y="top", **self.FONT))
         for label in self.labels[len(lines):]:
             label.delete()
         del self.labels[len(lines):]
@@ -71,48 +71,20 @@ class Hud:
             label.draw()
             y -= label.content_height
 
+    def draw_in(self, text: str, box, line_height: float) -> None:
+        """``text`` (fitted to ``box`` by the layout) from ``box``'s top left
+        corner less PAD, one line every ``line_height`` pixels."""
+        self.set(text)
+        x, y = box.x + text_layout.PAD, box.top - text_layout.PAD
+        for label in self.labels:
+            if label.position[:2] != (x, y):
+                label.position = (x, y, 0)
+            label.draw()
+            y -= line_height
+
 
 STATUS_FONT_SIZE = 16   # points, the status line's font
 STATUS_MARGIN = 20      # pixels kept free left and right of the status text
-
-
-def wrap_lines(text: str, width: float, measure) -> list[str]:
-    """``text`` as lines no wider than ``width`` pixels, ``measure(str)``
-    giving a string's width in pixels: broken at spaces; a word wider than a
-    line (a long path) is broken after its last "/" that fits, else after
-    the last character that fits (at least one character a line).  Empty
-    ``text``: ``[""]``."""
-    lines: list[str] = []
-    for paragraph in text.split("\n"):
-        line = ""
-        for word in paragraph.split():
-            candidate = f"{line} {word}" if line else word
-            if measure(candidate) <= width:
-                line = candidate
-                continue
-            if line:
-                lines.append(line)
-            while measure(word) > width and len(word) > 1:
-                head = _fitting_head(word, width, measure)
-                lines.append(head)
-                word = word[len(head):]
-            line = word
-        lines.append(line)
-    return lines
-
-
-def _fitting_head(word: str, width: float, measure) -> str:
-    """The longest start of ``word`` (>= 1 character) within ``width``,
-    cut after a "/" when one is in it."""
-    low, high = 1, len(word) - 1                 # measure(word[:low]) fits or low == 1
-    while low < high:
-        mid = (low + high + 1) // 2
-        if measure(word[:mid]) <= width:
-            low = mid
-        else:
-            high = mid - 1
-    slash = word.rfind("/", 0, low)
-    return word[:slash + 1] if slash > 0 else word[:low]
 
 
 class StatusLine:
@@ -121,10 +93,10 @@ class StatusLine:
     the text or the width changes)."""
 
     def __init__(self):
-        self.label = pyglet.text.Label("", font_size=STATUS_FONT_SIZE, anchor_x="center",
+        self.label = pyglet.text.Label("", font_name="monospace", font_size=STATUS_FONT_SIZE, anchor_x="center",
                                        anchor_y="center", align="center", multiline=True, width=100,
                                        color=(255, 235, 160, 255))
-        self._font = pyglet.font.load(None, STATUS_FONT_SIZE)
+        self._font = pyglet.font.load("monospace", STATUS_FONT_SIZE)
         self._laid_out = None
 
     def measure(self, text: str) -> float:
@@ -142,6 +114,16 @@ class StatusLine:
         self.label.x, self.label.y = width // 2, height // 2
         self.label.draw()
 
+    def draw_in(self, lines: list[str], box) -> None:
+        """``lines`` (wrapped and cut by the layout) centred in ``box``."""
+        text = "\n".join(lines)
+        if self._laid_out != (text, box.width):
+            self.label.width = max(int(box.width), 1)
+            self.label.text = text
+            self._laid_out = (text, box.width)
+        self.label.x, self.label.y = box.x + box.width / 2, box.y + box.height / 2
+        self.label.draw()
+
 
 class HelpOverlay:
     """Every key binding (``HELP``: (keys, what)) in two columns on a dark box."""
@@ -153,6 +135,9 @@ class HelpOverlay:
                                           font_name="monospace", font_size=9, color=(255, 255, 255, 255))
                         for column in (HELP[:half], HELP[half:])]
         self.box = pyglet.shapes.Rectangle(0, 0, 1260, 17 * half + 26, color=(0, 0, 0, 225))
+        self.fitted = pyglet.text.Label("", anchor_x="left", anchor_y="top", multiline=True, width=4000,
+                                        font_name="monospace", font_size=Hud.FONT["font_size"],
+                                        color=(255, 255, 255, 255))
 
     def draw(self, width: int, height: int) -> None:
         """Centred in a ``width`` x ``height`` framebuffer (pixels)."""
@@ -162,6 +147,16 @@ class HelpOverlay:
         for k, column in enumerate(self.columns):
             column.x, column.y = box.x + 12 + k * (box.width // 2), box.y + box.height - 12
             column.draw()
+
+    def draw_in(self, lines: list[str], box) -> None:
+        """``lines`` (the layout's columns, fitted) on a dark ``box``."""
+        text = "\n".join(lines)
+        if self.fitted.text != text:
+            self.fitted.text = text
+        self.box.x, self.box.y, self.box.width, self.box.height = box.x, box.y, box.width, box.height
+        self.box.draw()
+        self.fitted.x, self.fitted.y = box.x + text_layout.PAD, box.top - text_layout.PAD
+        self.fitted.draw()
 
 
 class ProfileOverlay:
@@ -202,35 +197,73 @@ class ProfileOverlay:
         box.draw()
         self.label.draw()
 
+    def draw_in(self, text: str, box) -> None:
+        """``text`` (fitted by the layout) on a dark ``box``."""
+        self.set(text)
+        self.box.x, self.box.y, self.box.width, self.box.height = box.x, box.y, box.width, box.height
+        self.label.x, self.label.y = box.x + self.PAD, box.y + self.PAD
+        self.box.draw()
+        self.label.draw()
+
+
+NAMES_RESERVED = f"names: {MAX_LABELS} shown, {MAX_LABELS} hidden (N)"   # the HUD line's room
+BACKING = (0, 0, 0, 160)     # RGBA of the boxes behind the HUD, status and help
+
+
+def metrics(font_size: float, font_name: str = "monospace") -> text_layout.Metrics:
+    """The pixel advance per character and line height of a monospace font."""
+    probe = pyglet.text.Label("M" * 20, font_name=font_name, font_size=font_size)
+    result = text_layout.Metrics(probe.content_width / 20, probe.content_height)
+    probe.delete()
+    return result
+
 
 class JointLabels:
-    """The first character's joint names next to their joints (one batch)."""
+    """The first character's joint names next to their joints (one batch),
+    decluttered (:func:`game.ui.text_layout.declutter`): no two overlap nor
+    cover a text block, the selected joint's first; ``boxes`` and
+    ``hidden`` (names skipped) of the last draw."""
+
+    FONT = dict(font_name="monospace", font_size=9, color=(255, 255, 210, 255))
 
     def __init__(self):
         self.batch = pyglet.graphics.Batch()
         self.labels: list[pyglet.text.Label] = []
+        self.metrics = metrics(self.FONT["font_size"])
+        self.boxes: list[timeline.Rect] = []
+        self.hidden = 0
 
-    def draw(self, group, look, view_proj: np.ndarray, width: int, height: int) -> None:
+    def draw(self, group, look, view_proj: np.ndarray, width: int, height: int, blocked=(),
+             selected: int = -1) -> None:
         """``group``'s first character, named by ``look`` (its SkeletonLook),
         projected by ``view_proj`` (world -> clip) into ``width`` x ``height``
-        pixels; labels of joints outside the depth range are hidden."""
+        pixels; joints outside the depth range are not named; ``blocked``:
+        rectangles to keep clear; ``selected``: the selected joint (-1: none)."""
         names = look.names[:MAX_LABELS]
-        while len(self.labels) < len(names):
-            self.labels.append(pyglet.text.Label("", font_size=9, color=(255, 255, 210, 255),
-                                                 batch=self.batch))
-        centers = group.world[0, look.visible[:len(names)], :3, 3]
-        x, y, depth = camera_math.project(view_proj, centers, width, height).T
-        for k, label in enumerate(self.labels):
-            shown = k < len(names) and bool(-1.0 <= depth[k] <= 1.0)
-            label.visible = bool(shown)
-            if shown:
+        joints = np.asarray(look.visible[:len(names)])
+        x, y, depth = camera_math.project(view_proj, group.world[0, joints, :3, 3], width, height).T
+        x = np.where((depth >= -1.0) & (depth <= 1.0), x, np.nan)
+        first = int(np.flatnonzero(joints == selected)[0]) if selected in joints else -1
+        placed, self.hidden = text_layout.declutter(x, y, names, self.metrics, width, height, blocked, first)
+        while len(self.labels) < len(placed):
+            self.labels.append(pyglet.text.Label("", batch=self.batch, **self.FONT))
+        for label in self.labels[len(placed):]:
+            label.visible = False
+        for label, (k, box) in zip(self.labels, placed):
+            label.visible = True
+            if label.text != names[k]:
                 label.text = names[k]
-                label.x, label.y = float(x[k]) + LABEL_OFFSET, float(y[k]) + LABEL_OFFSET
+            label.position = (box.x, box.y + self.metrics.line_height * 0.25, 0)
+        self.boxes = [box for _, box in placed]
         self.batch.draw()
 
 
 class TextPass:
-    """The labels (after the 3D pass) and the HUD, status line and help (on top)."""
+    """The labels (after the 3D pass) and the HUD, status line and help (on
+    top), each in its rectangle of :func:`game.ui.text_layout.layout_text`
+    (:meth:`layout`, every frame before the labels) on a dark backing.
+    ``boxes``: (name, Rect) of every text block and name label of the last
+    frame, none overlapping another."""
 
     def __init__(self):
         self.labels = JointLabels()
@@ -238,28 +271,76 @@ class TextPass:
         self.status = StatusLine()
         self.help = HelpOverlay()
         self.profile = ProfileOverlay()
+        self.metrics = metrics(Hud.FONT["font_size"])
+        self.status_metrics = metrics(STATUS_FONT_SIZE)
+        self.placed = text_layout.Layout()
+        self.backing = pyglet.graphics.Batch()
+        self._rects: list = []
+        self._frame = None
+
+    def layout(self, overlays: Overlays | None, width: int, height: int, hud_text: str, status: str,
+               profile: str = "", panel=()) -> text_layout.Layout:
+        """Place this frame's blocks: the HUD (with a line for the names'
+        count while N is on), ``profile``, ``status``, the help and the
+        inspector ``panel`` lines (drawn by ui_draw in ``placed.boxes["panel"]``)."""
+        on = overlays is not None
+        hud = hud_text.split("\n") if on and overlays.hud and hud_text else []
+        if hud and overlays.names:
+            hud = hud[:-1] + [NAMES_RESERVED] + hud[-1:]
+        self.placed = text_layout.layout_text(
+            width, height, self.metrics, hud=hud, panel=list(panel),
+            profile=profile.split("\n") if on and overlays.profile and profile else [],
+            status=status, help_lines=[f"{k:<20} {w}" for k, w in HELP] if on and overlays.help else [],
+            status_metrics=self.status_metrics)
+        self._frame = (width, height, hud_text, status, profile)
+        return self.placed
+
+    @property
+    def boxes(self) -> list[tuple[str, timeline.Rect]]:
+        return list(self.placed.boxes.items()) + [("name", b) for b in self.labels.boxes]
 
     def draw_labels(self, overlays: Overlays, groups, skeletons: PerGroup, view_proj: np.ndarray,
-                    width: int, height: int) -> None:
-        """Joint names (N) of the first group with characters in ``groups``;
-        ``skeletons``: the per-group skeleton looks."""
+                    width: int, height: int, selected: int = -1) -> None:
+        """Joint names (N) of the first group with characters in ``groups``
+        clear of the laid-out blocks; ``skeletons``: the per-group skeleton
+        looks; ``selected``: the selected joint's index (-1: none)."""
+        self.labels.boxes, self.labels.hidden = [], 0
         if not overlays.names:
             return
         group = next((g for g in groups if g.count), None)
         if group is None:
             return
-        self.labels.draw(group, skeletons.get(group), view_proj, width, height)
+        self.labels.draw(group, skeletons.get(group), view_proj, width, height,
+                         list(self.placed.boxes.values()), selected)
 
     def draw(self, overlays: Overlays | None, width: int, height: int, hud_text: str, status: str,
              profile: str = "") -> None:
         """HUD (U), profiling overlay (F3, when ``profile``), status line (when
-        ``status``), help (H) over a ``width`` x ``height`` framebuffer;
-        without ``overlays`` (no camera) only the status."""
-        if overlays is not None and overlays.hud and hud_text:
-            self.hud.draw(hud_text, height)
-        if overlays is not None and overlays.profile and profile:
-            self.profile.draw(profile, width, height)
-        if status:
-            self.status.draw(status, width, height)
-        if overlays is not None and overlays.help:
-            self.help.draw(width, height)
+        ``status``), help (H) over a ``width`` x ``height`` framebuffer, in
+        the rectangles of :meth:`layout` (laid out here when it was not this
+        frame); without ``overlays`` (no camera) only the status."""
+        if self._frame != (width, height, hud_text, status, profile):
+            self.layout(overlays, width, height, hud_text, status, profile)
+        self._frame = None
+        boxes, lines = self.placed.boxes, self.placed.lines
+        self._draw_backing([boxes[k] for k in ("hud", "status") if k in boxes])
+        if "hud" in boxes:
+            hud = [self._names_line(line) if line.startswith("names: ") else line for line in lines["hud"]]
+            self.hud.draw_in("\n".join(hud), boxes["hud"], self.metrics.line_height)
+        if "profile" in boxes:
+            self.profile.draw_in("\n".join(lines["profile"]), boxes["profile"])
+        if "status" in boxes:
+            self.status.draw_in(lines["status"], boxes["status"])
+        if "help" in boxes:
+            self.help.draw_in(lines["help"], boxes["help"])
+
+    def _names_line(self, reserved: str) -> str:
+        shown, hidden = len(self.labels.boxes), self.labels.hidden
+        return text_layout.ellipsize(f"names: {shown} shown, {hidden} hidden (N)", len(reserved))
+
+    def _draw_backing(self, rects) -> None:
+        for rect in self._rects:
+            rect.delete()
+        self._rects = [pyglet.shapes.Rectangle(r.x, r.y, r.width, r.height, color=BACKING, batch=self.backing)
+                       for r in rects]
+        self.backing.draw()

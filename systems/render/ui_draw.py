@@ -132,15 +132,18 @@ class UiDraw:
         self.lines: list[pyglet.text.Label] = []
         self.inspector_rect = None          # (x, y, width, height) pixels of the last panel
 
-    def draw_viewer_ui(self, ui, width: int, height: int) -> None:
+    def draw_viewer_ui(self, ui, width: int, height: int, panel_box=None, panel_lines=()) -> None:
         """What ``ui`` (a :class:`game.ui.viewer_ui.ViewerUi`) shows over a
         ``width`` x ``height`` framebuffer: the timeline (always), the
-        inspector panel (I, or after picking), the clip list (Tab)."""
+        inspector panel (I, or after picking; in ``panel_box``, a Rect of
+        :func:`game.ui.text_layout.layout_text`, with its fitted
+        ``panel_lines``; not drawn when the layout had no room), the clip list (Tab)."""
         state = ui.timeline_state()
         if state is not None:
             self.draw_timeline(*state)
-        if ui.inspector_shown:
-            self.draw_inspector(ui.panel_lines(), width, height)
+        self.inspector_rect = None
+        if ui.inspector_shown and panel_box is not None:
+            self.draw_inspector(list(panel_lines), width, height, box=panel_box)
         ui.panel_rect = self.inspector_rect if ui.inspector_shown else None   # clicks on it keep the selection
         playback = ui.playback()
         if ui.clip_list.is_open and playback is not None:
@@ -229,7 +232,8 @@ class UiDraw:
 
     # --- inspector
 
-    def draw_inspector(self, lines: list[str], width: int, height: int, top: float | None = None) -> None:
+    def draw_inspector(self, lines: list[str], width: int, height: int, top: float | None = None,
+                       box=None) -> None:
         """The inspector panel (``game.ui.inspector.Inspection.panel_lines()``)
         at the right edge of a ``width`` x ``height`` framebuffer, its top at
         pixel row ``top`` (default: PAD below the window's top).
@@ -237,25 +241,29 @@ class UiDraw:
         number of lines, the longest line's length or the size changes.
         Re-laying out a line costs pyglet about 0.25 ms, so a playing clip
         (8 number lines change) costs about 2 ms a frame; nothing when
-        ``lines`` is empty."""
+        ``lines`` is empty.  ``box`` (a Rect): the panel's rectangle, the
+        lines fitted to it (then ``top`` is not used)."""
         if not lines:
             return
         top = height - PAD if top is None else float(top)
-        key = (width, height, top, len(lines), max((len(s) for s in lines), default=0))
-        self.inspector.update(key, lambda batch, items: self._build_inspector(batch, items, lines, width, top))
+        key = (width, height, top, len(lines), max((len(s) for s in lines), default=0), box)
+        self.inspector.update(key, lambda batch, items: self._build_inspector(batch, items, lines, width, top, box))
         for label, text in zip(self.lines, lines):
             if label.text != text:
                 label.text = text
         with self._pixels(width, height):
             self.inspector.batch.draw()
 
-    def _build_inspector(self, batch, items, lines, width, top) -> None:
+    def _build_inspector(self, batch, items, lines, width, top, box=None) -> None:
         longest = max(lines, key=len, default="")
         probe = pyglet.text.Label(longest or " ", font_name=FONT, font_size=FONT_SIZE)
         line_height, panel_width = probe.content_height, probe.content_width + 2 * PAD
         probe.delete()
         panel_height = line_height * len(lines) + 2 * PAD
         x = width - PAD - panel_width
+        if box is not None:
+            x, top, panel_width, panel_height = box.x, box.top, box.width, box.height
+            line_height = (box.height - 2 * PAD) / len(lines)
         self._rects(batch, items, [(x, top - panel_height, panel_width, panel_height)], PANEL_COLOR, 0)
         self.lines = [self._label(batch, items, text, x + PAD, top - PAD - k * line_height, anchor_y="top")
                       for k, text in enumerate(lines)]

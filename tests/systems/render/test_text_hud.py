@@ -62,7 +62,9 @@ def test_every_frame_draws_that_frames_hud_text(window, scene):
     for change in changes(viewer):
         change()
         draw(window, viewer, renderer)
-        assert renderer.text.hud.text == viewer.hud_text()
+        drawn, wanted = renderer.text.hud.text.split("\n"), viewer.hud_text().split("\n")
+        assert len(drawn) == len(wanted)                          # lines cut to the window (item 7)
+        assert all(d == w or (d.endswith("\u2026") and w.startswith(d[:-1])) for d, w in zip(drawn, wanted))
 
 
 def test_hud_frame_number_matches_the_timeline_in_each_image(window, scene):

@@ -161,8 +161,8 @@ def test_the_inspector_panel_appears_top_right_after_selecting(window, cmu):
     viewer.ui.trail_shown = False
     image = render(window, viewer, renderer, 3.0)
     x, y, w, h = (int(v) for v in renderer.ui_draw.inspector_rect)
-    assert x + w == W - ui_draw.PAD and y + h == H - ui_draw.PAD
-    assert x < W - 300 and y < H - 200                                # the region is inside it
+    assert x + w == W - 10 and y + h <= H - 10                          # right edge; below the HUD (item 7)
+    region = (slice(y + 10, y + h - 10), slice(x + 10, x + w - 10))
     after = image[region]
     assert near(after, panel, 3).sum() > 0.5 * after.shape[0] * after.shape[1]
     text = after[np.all(after > 150, axis=-1)]
@@ -340,7 +340,7 @@ def test_screenshot_with_select_shows_the_inspector(window, tmp_path):
     bar = (slice(12, 48), slice(12, W - 12))
     for image in (plain, selected):
         assert near(image[bar], ui_draw.PLAYHEAD_COLOR, 2).sum() > 30
-    corner = (slice(H - 150, H - 10), slice(W - 250, W - 10))
+    corner = (slice(H - 330, H - 200), slice(W - 250, W - 10))       # below the HUD (item 7)
     assert np.abs(selected[corner] - plain[corner]).sum(axis=-1).astype(bool).mean() > 0.5
     panel = blended(ui_draw.PANEL_COLOR, _background())
     assert near(selected[corner], panel, 3).mean() > 0.4 and near(plain[corner], panel, 3).mean() < 0.01
