@@ -129,24 +129,10 @@ class HelpOverlay:
     """Every key binding (``HELP``: (keys, what)) in two columns on a dark box."""
 
     def __init__(self):
-        half = (len(HELP) + 1) // 2                  # two columns: fits a 720-pixel window
-        self.columns = [pyglet.text.Label("\n".join(f"{keys:<20} {what}" for keys, what in column),
-                                          anchor_x="left", anchor_y="top", multiline=True, width=630,
-                                          font_name="monospace", font_size=9, color=(255, 255, 255, 255))
-                        for column in (HELP[:half], HELP[half:])]
-        self.box = pyglet.shapes.Rectangle(0, 0, 1260, 17 * half + 26, color=(0, 0, 0, 225))
+        self.box = pyglet.shapes.Rectangle(0, 0, 1, 1, color=(0, 0, 0, 225))
         self.fitted = pyglet.text.Label("", anchor_x="left", anchor_y="top", multiline=True, width=4000,
                                         font_name="monospace", font_size=Hud.FONT["font_size"],
                                         color=(255, 255, 255, 255))
-
-    def draw(self, width: int, height: int) -> None:
-        """Centred in a ``width`` x ``height`` framebuffer (pixels)."""
-        box = self.box
-        box.x, box.y = width // 2 - box.width // 2, height // 2 - box.height // 2
-        box.draw()
-        for k, column in enumerate(self.columns):
-            column.x, column.y = box.x + 12 + k * (box.width // 2), box.y + box.height - 12
-            column.draw()
 
     def draw_in(self, lines: list[str], box) -> None:
         """``lines`` (the layout's columns, fitted) on a dark ``box``."""
@@ -185,17 +171,6 @@ class ProfileOverlay:
         if old.count("\n") != text.count("\n") or self._frames >= PROFILE_EVERY_FRAMES:
             self.label.text = text
             self._frames = 0
-
-    def draw(self, text: str, width: int, height: int) -> None:
-        """``text`` (game/ui/hud.py ``profile_text``) in a ``width`` x ``height`` framebuffer."""
-        self.set(text)
-        box = self.box
-        box.width, box.height = self.WIDTH + 2 * self.PAD, self.label.content_height + 2 * self.PAD
-        box.x = width - MARGIN - box.width
-        box.y = timeline.TimelineLayout(width, height).top + MARGIN
-        self.label.x, self.label.y = box.x + self.PAD, box.y + self.PAD
-        box.draw()
-        self.label.draw()
 
     def draw_in(self, text: str, box) -> None:
         """``text`` (fitted by the layout) on a dark ``box``."""
