@@ -35,6 +35,8 @@ LABEL_GAP = 2        # pixels between the bar and the strip
 NAME_WIDTH = 280     # pixels of the clip-name button at most (half the bar at most)
 ROW_HEIGHT = 20      # pixels per clip-list row
 LIST_WIDTH = 420     # pixels of the clip list at most
+LIST_SHARE = 0.5     # the clip list reaches at most this far up the window (fraction of its height)
+LIST_MIN_ROWS = 8    # ... or this many rows, where the window has room for them
 
 
 @dataclass(frozen=True)
@@ -182,11 +184,16 @@ def clip_rows(model: Model) -> list[ClipRow]:
 
 class ClipListLayout:
     """The open clip list: up to ``rows`` rows of ROW_HEIGHT pixels stacked
-    upwards from just above the timeline's label strip, as many as fit below
-    the window's top (at least one).  Row slot 0 is the top row."""
+    upwards from just above the timeline's label strip: as many as fit below
+    the middle of the window, or LIST_MIN_ROWS where the window has room for
+    them (at least one; the list scrolls), so the HUD and panels above keep
+    their room (the text layout starts above the open list).  Row slot 0 is
+    the top row."""
 
     def __init__(self, timeline: TimelineLayout, rows: int):
-        room = max(int((timeline.height - timeline.top - MARGIN) // ROW_HEIGHT), 1)
+        below_top = max(int((timeline.height - timeline.top - MARGIN) // ROW_HEIGHT), 1)
+        below_middle = int((timeline.height * LIST_SHARE - timeline.top - LABEL_GAP) // ROW_HEIGHT)
+        room = min(max(below_middle, LIST_MIN_ROWS), below_top)
         self.visible = max(min(int(rows), room), 0)
         width = min(LIST_WIDTH, timeline.bar.width)
         self.panel = Rect(timeline.bar.x, timeline.top + LABEL_GAP, width, self.visible * ROW_HEIGHT)

@@ -29,7 +29,7 @@ import numpy as np
 from components.view.camera import Camera
 from components.view.overlays import Overlays
 from game.anim.pose_store import PoseStore
-from game.ui import camera_math
+from game.ui import camera_math, text_layout
 from systems import stages
 from systems.render import gl_draw
 from systems.render.lines import LinesPass
@@ -86,7 +86,8 @@ class RenderSystem:
             cache.prune(self.store)
         shown = ui is not None and overlays is not None and ui.inspector_shown
         panel = ui.panel_lines() if shown else []
-        placed = self.text.layout(overlays, width, height, hud_text, status, profile, panel)
+        placed = self.text.layout(overlays, width, height, hud_text, status, profile, panel,
+                                  _text_floor(ui))
         if camera is not None:
             view_proj = camera_math.projection_matrix(camera, width / height) @ camera_math.view_matrix(camera)
             self._draw_3d(camera, overlays, view_proj, ui)
@@ -116,3 +117,11 @@ class RenderSystem:
             self.lines.draw_trail(view_proj, ui)
             if overlays.joints:
                 self.skeleton.draw_joints(view_proj, frame)
+
+
+def _text_floor(ui) -> float | None:
+    """The lowest pixel row the text blocks may use: above the open clip
+    list (plus the layout's margin), else None (above the timeline)."""
+    if ui is None or not ui.clip_list.is_open or ui.list_layout is None:
+        return None
+    return ui.list_layout.panel.top + text_layout.MARGIN

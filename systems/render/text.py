@@ -254,10 +254,11 @@ class TextPass:
         self._frame = None
 
     def layout(self, overlays: Overlays | None, width: int, height: int, hud_text: str, status: str,
-               profile: str = "", panel=()) -> text_layout.Layout:
+               profile: str = "", panel=(), floor: float | None = None) -> text_layout.Layout:
         """Place this frame's blocks: the HUD (with a line for the names'
         count while N is on), ``profile``, ``status``, the help and the
-        inspector ``panel`` lines (drawn by ui_draw in ``placed.boxes["panel"]``)."""
+        inspector ``panel`` lines (drawn by ui_draw in ``placed.boxes["panel"]``),
+        above ``floor`` (framebuffer pixel row; None: above the timeline)."""
         on = overlays is not None
         hud = hud_text.split("\n") if on and overlays.hud and hud_text else []
         if hud and overlays.names:
@@ -266,7 +267,7 @@ class TextPass:
             width, height, self.metrics, hud=hud, panel=list(panel),
             profile=profile.split("\n") if on and overlays.profile and profile else [],
             status=status, help_lines=[f"{k:<20} {w}" for k, w in HELP] if on and overlays.help else [],
-            status_metrics=self.status_metrics)
+            status_metrics=self.status_metrics, floor=floor)
         self._frame = (width, height, hud_text, status, profile)
         return self.placed
 

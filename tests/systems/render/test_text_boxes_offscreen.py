@@ -48,3 +48,32 @@ def test_no_drawn_text_box_overlaps_another(size, help_on):
     finally:
         viewer.close()
         window.close()
+
+
+@pytest.mark.parametrize("size", [(640, 360), (1280, 720)])
+def test_an_open_clip_list_of_many_clips_stays_clear_of_the_text(size):
+    """A file with 60 clips (the one clip's row, 60 times): the open list
+    reaches half way up (or 8 rows) and every text block stays above it."""
+    from game.app import screenshot
+    width, height = size
+    window = screenshot.offscreen_window(width, height)
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
+    viewer = Viewer(CMU, synchronous=True, select="LeftHand")
+    try:
+        viewer.ui.data.rows = viewer.ui.data.rows * 60
+        viewer.input.press("TAB")
+        viewer.step_once(0.0)
+        assert viewer.ui.clip_list.is_open
+        renderer = RenderSystem(viewer.world.store)
+        window.switch_to()
+        renderer.draw(width, height, viewer.hud_text(), STATUS, viewer.ui)
+        panel = viewer.ui.list_layout.panel
+        assert viewer.ui.list_layout.visible == max(8, int((height / 2 - panel.y) // 20))
+        assert panel.top <= max(height / 2, panel.y + 8 * 20)
+        for name, box in renderer.text.placed.boxes.items():
+            assert not overlaps(box, panel), (name, box, panel)
+        assert "hud" in renderer.text.placed.boxes
+    finally:
+        viewer.close()
+        window.close()
