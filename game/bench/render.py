@@ -48,7 +48,7 @@ def frame_times(path: str, characters: int, frames: int, size: tuple[int, int]) 
                 update.append(middle - start)
                 draw.append(end - middle)
         total = [u + d for u, d in zip(update, draw)]
-        text_ms, whole_ms = hud_text_ms(texts[1:], size[1])
+        text_ms, whole_ms = hud_text_ms(texts[1:], size)
         return {"characters": characters, "renderer": gl.gl_info.get_renderer(),
                 "update_ms": 1e3 * statistics.median(update),
                 "draw_ms": 1e3 * statistics.median(draw), "frame_ms": 1e3 * statistics.median(total),
@@ -58,22 +58,30 @@ def frame_times(path: str, characters: int, frames: int, size: tuple[int, int]) 
         window.close()
 
 
-def hud_text_ms(texts: list[str], height: int) -> tuple[float, float]:
-    """Median milliseconds per frame of the HUD text pass over ``texts`` (one
-    HUD text a frame, the first one a warm-up) in a ``height``-pixel
-    framebuffer: line by line (the renderer's ``Hud``) and the whole HUD as
-    one multi-line label laid out again (the old pass, on its layout frames)."""
+OLD_HUD_WIDTH = 900    # pixels: the old pass's one multi-line label wrapped at this width
+
+
+def hud_text_ms(texts: list[str], size: tuple[int, int]) -> tuple[float, float]:
+    """Median milliseconds per frame of the HUD text over ``texts`` (one HUD
+    text a frame, the first one a warm-up) in a ``size`` framebuffer: the
+    renderer's text pass (layout, backing, changed lines only) with nothing
+    but the HUD on, and the whole HUD as one multi-line label laid out again
+    (the old pass, on its layout frames)."""
     import pyglet
     from pyglet import gl
 
-    from systems.render.text import MARGIN, Hud
-    hud = Hud()
+    from components.view.overlays import Overlays
+    from game.ui.text_layout import MARGIN
+    from systems.render.text import Hud, TextPass
+    width, height = size
+    overlays = Overlays()
+    text_pass = TextPass()
     whole = pyglet.text.Label("", x=MARGIN, y=height - MARGIN, anchor_y="top", multiline=True,
-                              width=Hud.WIDTH, **Hud.FONT)
+                              width=OLD_HUD_WIDTH, **Hud.FONT)
     lines, wholes = [], []
     for k, text in enumerate(texts):
         start = time.perf_counter()
-        hud.draw(text, height)
+        text_pass.draw(overlays, width, height, text, "")
         gl.glFinish()
         middle = time.perf_counter()
         whole.text = text
@@ -122,7 +130,7 @@ def print_table(command: str, path: str, counts: list[int], frames: int, size) -
         print(f"{r['characters']:>10} | {r['update_ms']:>9.2f} | {r['draw_ms']:>8.2f} | "
               f"{r['frame_ms']:>8.2f} | {'yes' if holds_30_fps(r) else 'no':>6} | "
               f"{r['text_ms']:>7.2f} | {r['whole_hud_ms']:>12.2f}")
-    print("text ms: the HUD's lay-out + draw per frame, changed lines only; whole-HUD ms: the "
-          "same texts laid out as one label (the old pass did that every 8th frame)")
+    print("text ms: the text pass with the HUD alone (lay-out, backing, changed lines) per frame; "
+          "whole-HUD ms: the same texts laid out as one label (the old pass did that every 8th frame)")
     print(f"holds 30 FPS (frame <= {FRAME_BUDGET_MS:.1f} ms) up to about {best} characters on this machine")
     return 0

@@ -17,13 +17,10 @@ import pyglet
 from components.view.overlays import Overlays
 from game.ui import camera_math, text_layout, timeline
 from game.ui.help import HELP
-from game.ui.text_layout import wrap_lines  # noqa: F401  (re-exported: the status line's wrapping)
 from systems.render.per_group import PerGroup
 
 PROFILE_EVERY_FRAMES = 8  # the profiling overlay is laid out again this often (~7 Hz at 60 FPS)
 MAX_LABELS = 300         # joint-name labels at most (the first character's first joints)
-MARGIN = 10              # pixels from the window's edges to the HUD
-LABEL_OFFSET = 4         # pixels right of and above its joint, a label's origin
 
 
 class Hud:
@@ -34,7 +31,6 @@ class Hud:
     FPS figure changes: a short line, ~0.2 ms under llvmpipe."""
 
     FONT = dict(font_name="monospace", font_size=10, color=(235, 235, 235, 255))
-    WIDTH = 900          # pixels: a longer line wraps below itself, as one label did
 
     def __init__(self):
         self.labels: list[pyglet.text.Label] = []
@@ -50,7 +46,7 @@ class Hud:
         ones); labels are added or dropped when the number of lines changes."""
         lines = text.split("\n")
         while len(self.labels) < len(lines):
-            self.labels.append(pyglet.text.Label("", x=MARGIN, y=MARGIN, anchor_y="top", **self.FONT))
+            self.labels.append(pyglet.text.Label("", anchor_y="top", **self.FONT))
         for label in self.labels[len(lines):]:
             label.delete()
         del self.labels[len(lines):]
@@ -59,17 +55,6 @@ class Hud:
             if label.text != line:
                 label.text = line
                 self.relaid += 1
-
-    def draw(self, text: str, height: int) -> None:
-        """``text`` below the top-left corner of a ``height``-pixel framebuffer
-        (each line below the previous one's laid-out height)."""
-        self.set(text)
-        y = height - MARGIN
-        for label in self.labels:
-            if label.position[:2] != (MARGIN, y):
-                label.position = (MARGIN, y, 0)
-            label.draw()
-            y -= label.content_height
 
     def draw_in(self, text: str, box, line_height: float) -> None:
         """``text`` (fitted to ``box`` by the layout) from ``box``'s top left
@@ -84,35 +69,18 @@ class Hud:
 
 
 STATUS_FONT_SIZE = 16   # points, the status line's font
-STATUS_MARGIN = 20      # pixels kept free left and right of the status text
 
 
 class StatusLine:
-    """The status text (loading, errors) centred in the framebuffer, wrapped
-    to its width less ``STATUS_MARGIN`` on each side (laid out again only when
-    the text or the width changes)."""
+    """The status text (loading, errors), wrapped and cut by the layout
+    (:func:`game.ui.text_layout.layout_text`), centred in its box (laid out
+    again only when the text or the box's width changes)."""
 
     def __init__(self):
         self.label = pyglet.text.Label("", font_name="monospace", font_size=STATUS_FONT_SIZE, anchor_x="center",
                                        anchor_y="center", align="center", multiline=True, width=100,
                                        color=(255, 235, 160, 255))
-        self._font = pyglet.font.load("monospace", STATUS_FONT_SIZE)
         self._laid_out = None
-
-    def measure(self, text: str) -> float:
-        """``text``'s width in pixels in the status font."""
-        glyphs, offsets = self._font.get_glyphs(text)
-        return float(sum(glyph.advance + offset.x_advance for glyph, offset in zip(glyphs, offsets)))
-
-    def draw(self, status: str, width: int, height: int) -> None:
-        """``status`` wrapped and centred in a ``width`` x ``height`` framebuffer (pixels)."""
-        room = max(width - 2 * STATUS_MARGIN, 1)
-        if self._laid_out != (status, room):
-            self.label.width = room
-            self.label.text = "\n".join(wrap_lines(status, room, self.measure))
-            self._laid_out = (status, room)
-        self.label.x, self.label.y = width // 2, height // 2
-        self.label.draw()
 
     def draw_in(self, lines: list[str], box) -> None:
         """``lines`` (wrapped and cut by the layout) centred in ``box``."""

@@ -110,7 +110,7 @@ def test_dismiss_is_a_binding():
 
 
 def test_wrap_lines_breaks_at_spaces_then_after_slashes_then_anywhere():
-    from systems.render.text import wrap_lines
+    from game.ui.text_layout import wrap_lines
 
     def measure(text):
         return 10.0 * len(text)                    # 10 pixels a character
@@ -127,31 +127,37 @@ def test_wrap_lines_breaks_at_spaces_then_after_slashes_then_anywhere():
 
 
 def test_the_status_text_wraps_inside_a_narrow_window_offscreen():
+    """The smallest window the layout promises (640x360): the whole error,
+    wrapped inside its box, each drawn line within it, lit pixels only there."""
     import numpy as np
     import pyglet
 
+    from components.view.overlays import Overlays
     from game.app import screenshot
     from systems.render import text
-    width, height = 320, 240
+    width, height = 640, 360
     window = screenshot.offscreen_window(width, height)
     try:
-        status = text.StatusLine()
+        text_pass = text.TextPass()
+        overlays = Overlays()
+        overlays.hud = False                     # only the status: its pixels are the lit ones
         message = ("error: /usr/share/assimp/models/X/BCN_Epileptic.X: not a model assimp can "
-                   "read (still showing the previous model)")
+                   "read (FBX-Parser (TOK_DATA, line 2, col 0) unexpected token, expected TOK_KEY) "
+                   "(still showing the previous model)")
         window.switch_to()
         pyglet.gl.glClearColor(0, 0, 0, 1)
         window.clear()
-        status.draw(message, width, height)
-        lines = status.label.text.split("\n")
-        assert len(lines) >= 3 and "BCN_Epileptic.X:" in status.label.text
-        assert " ".join(lines).endswith("(still showing the previous model)")
-        assert 0 < status.label.content_width <= width - 2 * text.STATUS_MARGIN
-        assert all(status.measure(line) <= width - 2 * text.STATUS_MARGIN for line in lines)
+        text_pass.draw(overlays, width, height, "", message)
+        box, lines = text_pass.placed.boxes["status"], text_pass.placed.lines["status"]
+        assert len(lines) >= 3 and " ".join(lines) == message       # all of it, no line cut
+        label = text_pass.status.label
+        assert label.text == "\n".join(lines)
+        assert 0 < label.content_width <= box.width
         data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data()
         image = np.frombuffer(data.get_data("RGBA", width * 4), np.uint8).reshape(height, width, 4)
         lit = np.argwhere(image[..., :3].max(axis=-1) > 60)
-        assert lit.size and lit[:, 1].min() >= text.STATUS_MARGIN - 2          # inside the margins
-        assert lit[:, 1].max() <= width - text.STATUS_MARGIN + 2
+        assert lit.size
+        assert box.x - 2 <= lit[:, 1].min() and lit[:, 1].max() <= box.right + 2     # inside its box
     finally:
         window.close()
 
