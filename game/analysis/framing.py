@@ -30,15 +30,19 @@ def sample_positions(model: Model, library: ClipLibrary, clip: int, samples: int
     return posing.pose_at(model, clip, times, library).world[:, :, :3, 3].copy()
 
 
-def skeleton_bounds(model: Model, library: ClipLibrary, clip: int) -> tuple[np.ndarray, np.ndarray]:
+def skeleton_bounds(model: Model, library: ClipLibrary, clip: int,
+                    positions: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) corners of the box around the visible joints over the
     clip (the rest pose when ``clip`` is the rest index) and the meshes as
     stored (so a skeleton whose joints all sit at one point still frames its
-    mesh); a unit box around the origin when there is neither."""
+    mesh); a unit box around the origin when there is neither.
+    ``positions``: the clip's :func:`sample_positions`, when the caller has them."""
     visible = model.skeleton.visible_indices()
     points = _mesh_points(model)
     if len(visible):
-        points = np.concatenate([sample_positions(model, library, clip)[:, visible].reshape(-1, 3), points])
+        if positions is None:
+            positions = sample_positions(model, library, clip)
+        points = np.concatenate([positions[:, visible].reshape(-1, 3), points])
     points = points[np.all(np.isfinite(points), axis=1)]
     if len(points) == 0:
         return np.full(3, -0.5), np.full(3, 0.5)

@@ -54,6 +54,7 @@ class Prepared:
     clip: int
     bounds: tuple
     ui: ModelUi
+    frame_yaw: float        # radians: the start view's yaw (the skeleton's front, a little round)
 
 
 # how the compiled kernels come (Viewer's ``kernels``): always (compiled on
@@ -72,10 +73,11 @@ def window_kernels(env=None) -> str:
 
 
 def prepare(path: str, clip_key=None, wait_kernels: bool = False) -> Prepared:
-    """Load, pack the clips and measure the bounds (thread-safe: no esper);
-    ``wait_kernels``: first make the compiled kernels ready (compiling them
-    when numba's cache is empty: tens of seconds)."""
-    from game.analysis.framing import skeleton_bounds
+    """Load, pack the clips, measure the bounds and the start view's yaw
+    from one sampling of the clip (thread-safe: no esper); ``wait_kernels``:
+    first make the compiled kernels ready (compiling them when numba's cache
+    is empty: tens of seconds)."""
+    from game.analysis.framing import sample_positions, skeleton_bounds
     from game.io.load import load_model
     if wait_kernels:
         warm.load()
@@ -83,7 +85,20 @@ def prepare(path: str, clip_key=None, wait_kernels: bool = False) -> Prepared:
     clip = model.find_clip(clip_key, source=path)
     library = ClipLibrary.for_model(model)
     clip = clip if clip >= 0 else library.clip_count
-    return Prepared(model, library, clip, skeleton_bounds(model, library, clip), ModelUi(model, library))
+    positions = sample_positions(model, library, clip)        # evenly over the clip, from 0 s
+    ui = ModelUi(model, library)
+    return Prepared(model, library, clip, skeleton_bounds(model, library, clip, positions), ui,
+                    _start_yaw(model, ui, positions[0]))
+
+
+def _start_yaw(model: Model, ui: ModelUi, positions: np.ndarray) -> float:
+    """The yaw the camera frames the model from: its skeleton's front in the
+    pose ``positions`` (J, 3) (the clip's first), a little round
+    (game/ui/camera_math.py)."""
+    tree, names = ui.tree, model.skeleton.names                 # the visible joints
+    parents = [tree.position.get(tree.parent[int(j)], -1) for j in tree.visible]
+    facing = camera_math.skeleton_facing(positions[tree.visible], [names[j] for j in tree.visible], parents)
+    return camera_math.start_yaw(facing)
 
 
 class Viewer:
@@ -164,7 +179,7 @@ class Viewer:
 
     def _install(self, prepared: Prepared) -> None:
         """Show ``prepared``: replaces the characters, frames the start view
-        (:meth:`_start_view`); after F5 the kept working state comes back."""
+        (``prepared.frame_yaw``); after F5 the kept working state comes back."""
         self.world.activate()
         kept = None
         if self.character is not None:
@@ -181,7 +196,7 @@ class Viewer:
             kept.spawn_args(prepared.model, prepared.library, prepared.clip)
         self.character = self.world.spawn(prepared.model, clip, seconds=seconds)
         self.ui.install(prepared.ui)
-        self._start_view(prepared)
+        self.camera.frame_yaw = prepared.frame_yaw
         self.resize_crowd(self.crowd_size)
         if kept is not None:
             kept.restore(self, [self.character] + self.crowd)
@@ -191,17 +206,6 @@ class Viewer:
         if self._select:                     # --select: for the model it was given with
             self.select_joint(self._select)
             self._select = None
-
-    def _start_view(self, prepared: Prepared) -> None:
-        """The yaw the camera frames ``prepared`` from: its skeleton's front
-        (in its first shown pose), a little round (game/ui/camera_math.py)."""
-        from game.analysis.framing import sample_positions
-        positions = sample_positions(prepared.model, prepared.library, prepared.clip, samples=1)[0]
-        tree, names = prepared.ui.tree, prepared.model.skeleton.names      # the visible joints
-        parents = [tree.position.get(tree.parent[int(j)], -1) for j in tree.visible]
-        facing = camera_math.skeleton_facing(positions[tree.visible], [names[j] for j in tree.visible],
-                                             parents)
-        self.camera.frame_yaw = camera_math.start_yaw(facing)
 
     def resize_crowd(self, count: int) -> None:
         """Have ``count`` characters of the model on a square grid, each with
@@ -280,8 +284,7 @@ class Viewer:
             path = self.input.dropped[-1]
             self.input.dropped.clear()
             self.open(path)
-        if any(k in RELOAD_KEYS for k in self.input.pressed):
-            self.input.pressed[:] = [k for k in self.input.pressed if k not in RELOAD_KEYS]
+        if self._take_keys(RELOAD_KEYS):
             self.reload()
         if self.character is not None:
             change = bindings.CROWD_STEP * (sum(k in CROWD_ADD_KEYS for k in self.input.pressed)
@@ -299,10 +302,16 @@ class Viewer:
 
     def _dismiss_requested(self) -> None:
         """The dismiss key (consumed here): an error message goes; other status stays."""
-        if any(k in DISMISS_KEYS for k in self.input.pressed):
-            self.input.pressed[:] = [k for k in self.input.pressed if k not in DISMISS_KEYS]
-            if self.status.startswith("error"):
-                self.status = ""
+        if self._take_keys(DISMISS_KEYS) and self.status.startswith("error"):
+            self.status = ""
+
+    def _take_keys(self, keys: frozenset) -> bool:
+        """Take every press of ``keys`` out of the step's presses; True when there was one."""
+        pressed = self.input.pressed
+        if not any(k in keys for k in pressed):
+            return False
+        pressed[:] = [k for k in pressed if k not in keys]
+        return True
 
     def _failed(self, error: ModelError) -> None:
         """Show a failed load; the model already shown (if any) keeps playing.
