@@ -153,6 +153,15 @@ def stop() -> None:
         process.terminate()
 
 
+def reset() -> None:
+    """Stop a job still running, wait for it, and forget it (tests: each
+    starts from no job, and the switch back to IDLE with :func:`backend.reset`)."""
+    stop()
+    wait()
+    _job.update(thread=None, process=None, stopped=False)
+    backend.reset()
+
+
 def wait(timeout: float | None = None) -> bool:
     """Block until the background job ends (``timeout`` seconds at most); True when ready."""
     thread = _job["thread"]

@@ -31,10 +31,10 @@ def mocap():
 
 @pytest.fixture
 def switch():
-    """The switch off (numpy) at the start and again at the end of the test."""
-    backend.reset()
+    """The switch off (numpy) and no background job, at the start and again at the end of the test."""
+    warm.reset()
     yield backend
-    backend.reset()
+    warm.reset()
 
 
 def _pose(model, reference):

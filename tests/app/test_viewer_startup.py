@@ -20,9 +20,10 @@ BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
 
 @pytest.fixture
 def switch():
-    backend.reset()
+    """The switch off (numpy) and no background job, at the start and the end."""
+    warm.reset()
     yield backend
-    backend.reset()
+    warm.reset()
 
 
 def test_the_window_animates_with_numpy_and_says_the_kernels_compile(switch):
