@@ -35,11 +35,6 @@ def require():
     return kernels
 
 
-def compiled():
-    """The kernels module when the switch says ready, else None (nothing imported)."""
-    return _state["kernels"]
-
-
 def kernels_for(reference: bool | None):
     """The kernels module to run, or None for the numpy twins (see the module doc)."""
     if reference is None:

@@ -46,9 +46,9 @@ def propagate(group: CharacterGroup, rows: slice = slice(None)) -> None:
     imported and possibly compiled on first use)."""
     skeleton = group.model.skeleton
     backend.require().propagate(exact_rows(group)[rows], group.local_t[rows], group.local_q[rows],
-                      group.local_s[rows], skeleton.parents, skeleton.root_base,
-                      group.placement[rows], group.library.exact_by_clip,
-                      skeleton.rest_matrix, group.world[rows])
+                                group.local_s[rows], skeleton.parents, skeleton.root_base,
+                                group.placement[rows], group.library.exact_by_clip,
+                                skeleton.rest_matrix, group.world[rows])
 
 
 def local_matrices(group: CharacterGroup) -> np.ndarray:

@@ -14,6 +14,7 @@ import os
 import traceback
 
 from game.core.errors import printable
+from game.io.cache.fingerprint import APP_NAME
 
 LOG_NAME = "viewer.log"
 
@@ -25,7 +26,7 @@ def log_path(env=None) -> str:
         folder = os.path.expanduser(env["VIEWER_LOG_DIR"])
     else:
         state = env.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
-        folder = os.path.join(state, "skelview")
+        folder = os.path.join(state, APP_NAME)
     return os.path.abspath(os.path.join(folder, LOG_NAME))
 
 

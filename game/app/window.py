@@ -202,7 +202,7 @@ class ViewerWindow:
         try:
             self.viewer.show_error(line)
         except Exception:               # not even that: stderr still gets it
-            print(f"main.py: error: {line}", file=sys.stderr, flush=True)
+            _to_stderr(line)
 
     # --- input: record only
     def _framebuffer(self, x, y):

@@ -138,15 +138,13 @@ def _natural(lines: list[str], m: Metrics) -> tuple[float, float]:
 def _block(lines, m: Metrics, x0, x1, floor, top, align: str, from_bottom: bool = False):
     """A block of ``lines`` in the room [x0, x1] x [floor, top]: (Rect,
     fitted lines) or None without room for one line."""
-    width, _ = _natural(lines, m)
-    width = min(width, x1 - x0)
+    width = min(_natural(lines, m)[0], x1 - x0)
     chars = int((width - 2 * PAD) // m.char_width)
     rows = int((top - floor - 2 * PAD) // m.line_height)
     fitted = fit_lines(lines, chars, rows)
     if not fitted or chars < 1:
         return None
-    width = max(len(s) for s in fitted) * m.char_width + 2 * PAD
-    height = len(fitted) * m.line_height + 2 * PAD
+    width, height = _natural(fitted, m)
     x = {"left": x0, "right": x1 - width, "center": (x0 + x1 - width) / 2}[align]
     y = floor if from_bottom else top - height
     if align == "center" and not from_bottom:

@@ -3,6 +3,7 @@ only when they are not 1 ("1 end site", "2 end sites")."""
 import numpy as np
 
 from game.analysis import info
+
 import builders
 
 
