@@ -15,14 +15,6 @@ BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
 SIZE = (320, 240)
 
 
-@pytest.fixture(scope="module")
-def window():
-    from game.app import screenshot
-    win = screenshot.offscreen_window(*SIZE)      # DisplayError with the reason -> test error
-    yield win
-    win.close()
-
-
 @pytest.fixture
 def scene(window):
     from game.app.viewer import Viewer

@@ -14,7 +14,6 @@ import sys
 import weakref
 
 import numpy as np
-import pytest
 
 from systems.render.per_group import PerGroup
 
@@ -101,14 +100,6 @@ def test_the_cache_does_not_keep_a_group_alive():
 
 
 # --- the renderer, offscreen ------------------------------------------------------------------
-
-@pytest.fixture(scope="module")
-def window():
-    from game.app import screenshot
-    win = screenshot.offscreen_window(*SIZE)      # DisplayError with the reason -> test error
-    yield win
-    win.close()
-
 
 def render(window, viewer, renderer, seconds=1.0, ui=None):
     import pyglet

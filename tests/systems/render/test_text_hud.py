@@ -17,14 +17,6 @@ SIZE = (640, 480)
 FRAME = re.compile(r"frame \d+ of 0-\d+")
 
 
-@pytest.fixture(scope="module")
-def window():
-    from game.app import screenshot
-    win = screenshot.offscreen_window(*SIZE)      # DisplayError with the reason -> test error
-    yield win
-    win.close()
-
-
 @pytest.fixture
 def scene(window):
     from game.app.viewer import Viewer

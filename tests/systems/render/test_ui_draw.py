@@ -14,14 +14,6 @@ W, H = SIZE
 BACKGROUND = (0.12, 0.13, 0.16)
 
 
-@pytest.fixture(scope="module")
-def window():
-    from game.app import screenshot
-    win = screenshot.offscreen_window(*SIZE)
-    yield win
-    win.close()
-
-
 @pytest.fixture
 def ui(window):
     from systems.render.ui_draw import UiDraw

@@ -23,14 +23,6 @@ SIZE = (640, 480)
 W, H = SIZE
 
 
-@pytest.fixture(scope="module")
-def window():
-    from game.app import screenshot
-    win = screenshot.offscreen_window(*SIZE)      # DisplayError with the reason -> test error
-    yield win
-    win.close()
-
-
 def open_viewer(path, **kwargs):
     from game.app.viewer import Viewer
     from systems.render.render import RenderSystem
