@@ -17,16 +17,16 @@ from game.bench.files import ROOT
 _COLD_LOAD = """
 import sys, time
 sys.path.insert(0, {root!r})
-from game.io import assimp_abi
+from game.io.assimp.library import library
 mode = {mode!r}
 if mode == "bare":
     from game.io.scene.read import IMPORT_FLAGS
-    lib = assimp_abi.library()
+    lib = library()
     start = time.perf_counter()
     scene = lib.import_file({path!r}.encode(), IMPORT_FLAGS)
     lib.release_import(scene)
 elif mode == "in-process":
-    assimp_abi.library()
+    library()
     from game.io.load import load_model_in_process
     from game.anim.clip_library import ClipLibrary
     start = time.perf_counter()

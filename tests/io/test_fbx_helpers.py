@@ -26,6 +26,8 @@ from game.io.load import load_model
 
 import fbx_fixture
 
+pytestmark = pytest.mark.usefixtures("each_library")     # with each libassimp (tests/io/conftest.py)
+
 REAL = ["Arm", "Hand", "Tip"]
 ARM_PARTS = ["Translation", "RotationOffset", "RotationPivot", "PreRotation", "Rotation",
              "PostRotation", "RotationPivotInverse", "ScalingOffset", "ScalingPivot",

@@ -109,3 +109,30 @@ def test_the_worker_runs_from_the_project_root():
     from game.io.worker import process
     assert os.path.samefile(process.ROOT, ROOT)
     assert os.path.isfile(os.path.join(ROOT, *process.CHILD.split(".")) + ".py")
+
+
+def test_the_worker_says_which_library_it_opened(worker):
+    worker.wait_ready()
+    assert worker.library.startswith("libassimp ") and worker.library_problem == ""
+
+
+def test_a_library_that_cannot_be_found_fails_every_load_clearly(worker, monkeypatch):
+    monkeypatch.setenv("VIEWER_ASSIMP", "/no/such/libassimp.so")
+    worker.wait_ready()
+    assert worker.library == "" and "VIEWER_ASSIMP=/no/such/libassimp.so: no such file" in \
+        worker.library_problem
+    with pytest.raises(ModelError) as info:
+        worker.load(BVH)
+    assert str(info.value) == ("libassimp: VIEWER_ASSIMP=/no/such/libassimp.so: no such file "
+                               "(expected system, wheel or the path of a libassimp shared library)")
+
+
+def test_a_new_choice_of_library_replaces_the_worker(worker, monkeypatch):
+    pytest.importorskip("assimp_choice").require("system")
+    monkeypatch.setenv("VIEWER_ASSIMP", "wheel")
+    worker.load(BVH)
+    first = worker.process.pid
+    assert "cmeel-assimp wheel" in worker.library
+    monkeypatch.setenv("VIEWER_ASSIMP", "system")
+    worker.load(BVH)
+    assert worker.process.pid != first and "system library" in worker.library

@@ -1,4 +1,5 @@
-"""The loader on real files (assimp-testmodels) and on a BVH checked on paper."""
+"""The loader on real files (assimp-testmodels) and on a BVH checked on paper,
+with each libassimp the machine has (tests/assimp_choice.py)."""
 import os
 
 import numpy as np
@@ -7,8 +8,11 @@ import pytest
 from game.analysis.pose_export import export_poses
 from game.core.errors import ModelError
 from game.core.model import DEFAULT_TICKS_PER_SECOND
-from game.io import assimp_abi
 from game.io.load import load_model
+from game.io.worker import process as import_worker
+
+# every test here runs once with the wheel's libassimp and once with the system's
+pytestmark = pytest.mark.usefixtures("each_library")
 
 PAPER_BVH = """HIERARCHY
 ROOT Hips
@@ -44,6 +48,14 @@ PAPER_EXPECTED = {
     1.25: [[20, 0, 0], [20, 10, 0], [20, 5, 0]],                # 180: 170 -> 190 the short way
     9.0: [[20, 0, 0], [20, 10, 0], [20 + 5 * np.sin(np.radians(10)), 10 - 5 * np.cos(np.radians(10)), 0]],
 }
+
+
+def test_the_worker_opens_the_chosen_library(each_library):
+    worker = import_worker.worker()
+    worker.wait_ready()
+    kind = {"wheel": "cmeel-assimp wheel", "system": "system library"}[each_library]
+    assert worker.library.startswith("libassimp ") and f"({kind}: " in worker.library
+    assert worker.library_problem == ""
 
 
 def test_paper_bvh_through_loader_and_systems(tmp_path):
@@ -173,19 +185,6 @@ def test_static_model_has_no_joints_but_meshes(models):
     model = load_model(os.path.join(models, "Collada/human.zae"))
     assert model.skeleton.count == 0 and not model.clips
     assert sum(len(m.vertices) for m in model.meshes) > 50000
-
-
-def test_library_layout_is_checked():
-    layout = assimp_abi.library().layout
-    assert layout.version[:2] == (5, 2)
-    assert layout.quat_key_stride == 24 and layout.vector_key_stride == 24
-
-
-def test_unknown_layout_is_refused(monkeypatch):
-    lib = assimp_abi.library()
-    monkeypatch.setattr(lib, "_uint_fn", lambda name: {"aiGetVersionMajor": 9}.get(name, 1))
-    with pytest.raises(ModelError, match="unknown libassimp version 9.1.1"):
-        lib._read_layout()
 
 
 @pytest.mark.parametrize("content, problem", [

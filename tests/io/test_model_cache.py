@@ -212,10 +212,10 @@ def test_the_key_covers_the_loader_and_its_options(monkeypatch):
     try:
         with monkeypatch.context() as patch:
             patch.setattr(fingerprint, "LOADER_VERSION", fingerprint.LOADER_VERSION + 1)
-            fingerprint.salt.cache_clear()
+            fingerprint._salt.cache_clear()
             assert fingerprint.file_key(BVH) != key
     finally:
-        fingerprint.salt.cache_clear()
+        fingerprint._salt.cache_clear()
     assert fingerprint.file_key(BVH) == key
 
 
@@ -457,3 +457,26 @@ def test_the_reopen_benchmark_runs_and_prints_its_verdict(capsys):
     for figure in ("assimp bare aiImportFile", "cache off", "first open (cache empty)",
                    "second open (cache warm)", "assimp's import:"):
         assert figure in out
+
+
+def test_switching_libassimp_changes_the_key(monkeypatch):
+    """An entry made with one libassimp is never served for another."""
+    keys = {}
+    for choice in ("wheel", "system", "/no/such/libassimp.so"):
+        monkeypatch.setenv("VIEWER_ASSIMP", choice)
+        keys[choice] = fingerprint.file_key(BVH)
+    assert len(set(keys.values())) == 3
+    monkeypatch.setenv("VIEWER_ASSIMP", "wheel")
+    assert fingerprint.file_key(BVH) == keys["wheel"]
+
+
+def test_a_model_cached_with_one_library_is_imported_again_with_the_other(cache_dir, imports,
+                                                                          monkeypatch):
+    from assimp_choice import using
+    with using("wheel"):
+        load_model(BVH)
+        load_model(BVH)
+    with using("system"):
+        load_model(BVH)
+        load_model(BVH)
+    assert len(imports) == 2

@@ -3,10 +3,11 @@
 The salt is everything besides the file that decides the loaded Model:
 :data:`LOADER_VERSION`, the container's format version, the import options,
 a fingerprint of the source modules that shape the model (:data:`SOURCES`,
-found by module name) and one of the installed libassimp and pyassimp.  The
-key does not depend on the file's path (a copy hits); any change to the
-file's content, to one of those modules or to libassimp gives a new key (a
-miss).
+found by module name) and one of the libassimp the import worker opens
+(the file ``VIEWER_ASSIMP`` chooses, :mod:`game.io.assimp.locate`) and of
+pyassimp's struct definitions.  The key does not depend on the file's path (a
+copy hits); any change to the file's content, to one of those modules, or a
+switch to another libassimp gives a new key (a miss).
 """
 from __future__ import annotations
 
@@ -14,9 +15,11 @@ import functools
 import hashlib
 import os
 
+from game.core.errors import ModelError
 from game.core.model import DEFAULT_TICKS_PER_SECOND
+from game.io.assimp import locate
+from game.io.assimp.abi import IMPORT_FLAGS
 from game.io.cache import container
-from game.io.scene.read import IMPORT_FLAGS
 
 LOADER_VERSION = 1          # bump when the loader's output changes in a way its sources don't show
 APP_NAME = "skelview"       # in every salt, and the cache folder's name
@@ -29,7 +32,7 @@ APP_NAME = "skelview"       # in every salt, and the cache folder's name
 SOURCES = (
     "game.core.errors", "game.core.model", "game.core.topology", "game.core.vqs",
     "game.anim.clip_library",
-    "game.io.aligned_io", "game.io.assimp_abi",
+    "game.io.aligned_io", "game.io.assimp.abi", "game.io.assimp.library", "game.io.assimp.locate", "game.io.assimp.probe",
     "game.io.scene.read", "game.io.scene.nodes", "game.io.scene.skeleton",
     "game.io.scene.clips", "game.io.scene.meshes", "game.io.scene.materials",
     "game.io.sanitize.model", "game.io.sanitize.notes", "game.io.sanitize.numeric",
@@ -38,8 +41,6 @@ SOURCES = (
     "game.io.cache.container", "game.io.cache.codec", "game.io.cache.entry",
     "game.io.cache.fingerprint", "game.io.cache.store",
 )
-_ASSIMP_DIRS = ("/usr/lib/", "/usr/lib/x86_64-linux-gnu/", "/usr/lib/aarch64-linux-gnu/",
-                "/usr/local/lib/")          # where pyassimp looks for the library
 
 
 def file_key(path: str) -> str:
@@ -50,13 +51,18 @@ def file_key(path: str) -> str:
         return hashlib.file_digest(handle, lambda: hashlib.sha256(salt())).hexdigest()
 
 
-@functools.lru_cache(maxsize=None)
 def salt() -> bytes:
     """Everything besides the file that decides the loaded Model: versions,
-    the loader's sources, the installed libassimp, the import options."""
+    the loader's sources, the libassimp ``VIEWER_ASSIMP`` chooses now, the
+    import options."""
+    return _salt(locate.setting())
+
+
+@functools.lru_cache(maxsize=None)
+def _salt(choice: str) -> bytes:
     options = f"flags={IMPORT_FLAGS};tps={DEFAULT_TICKS_PER_SECOND!r}"
     parts = [f"{APP_NAME} loader {LOADER_VERSION} format {container.FORMAT_VERSION}", options,
-             _sources_fingerprint(), _assimp_fingerprint()]
+             _sources_fingerprint(), _assimp_fingerprint(choice)]
     return "\n".join(parts).encode() + b"\n\n"
 
 
@@ -73,17 +79,20 @@ def _sources_fingerprint() -> str:
     return "sources " + digest.hexdigest()
 
 
-def _assimp_fingerprint() -> str:
-    """The libassimp files pyassimp can pick and pyassimp's own modules (its
-    struct layouts), by path, size and mtime, without loading the library
-    (that costs ~0.1 s)."""
+def _assimp_fingerprint(choice: str) -> str:
+    """The libassimp file ``choice`` names (path, size, mtime; found, not
+    opened: opening costs ~0.15 s) and pyassimp's modules (its structs).
+    A choice that names no library gives its own key (the load fails anyway)."""
     import importlib.util
+    try:
+        located = locate.locate(choice)
+        rows = [located.kind] + _file_rows(os.path.dirname(located.path),
+                                          lambda name: name == os.path.basename(located.path))
+    except ModelError as exc:
+        rows = [f"no library: {exc}"]
     spec = importlib.util.find_spec("pyassimp")
-    rows = []
     for folder in (spec.submodule_search_locations or []) if spec else []:
         rows += _file_rows(folder, lambda name: name.endswith(".py"))
-    for folder in _ASSIMP_DIRS:
-        rows += _file_rows(folder, lambda name: "assimp" in name.lower())
     return "assimp " + hashlib.sha256("\n".join(rows).encode()).hexdigest()
 
 

@@ -12,14 +12,14 @@ import ctypes
 import numpy as np
 
 from game.core.model import DEFAULT_TICKS_PER_SECOND, Clip, TrackSet
-from game.io import assimp_abi
+from game.io.assimp import abi
 
 
 def read_animation(anim, lib, index: int, node_index: dict, warnings: list[str]) -> dict:
     """Name, duration (ticks), rate and the channels of an ``aiAnimation``,
     by node index: per channel ``(pointer, count, stride)`` of its position,
     rotation and scaling keys, still in assimp's memory (see :func:`build_clip`)."""
-    name = assimp_abi.ai_string(anim.mName) or f"clip{index}"
+    name = abi.ai_string(anim.mName) or f"clip{index}"
     tps = float(anim.mTicksPerSecond)
     defaulted = not (np.isfinite(tps) and tps > 0)
     if defaulted:
@@ -28,7 +28,7 @@ def read_animation(anim, lib, index: int, node_index: dict, warnings: list[str])
     channels = {}
     for c in range(anim.mNumChannels):
         ch = anim.mChannels[c].contents
-        target = assimp_abi.ai_string(ch.mNodeName)
+        target = abi.ai_string(ch.mNodeName)
         node = node_index.get(target)
         if node is None:
             warnings.append(f"clip '{name}': channel names no node '{target}'; ignored")
@@ -66,7 +66,7 @@ def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float) -> TrackSe
     counts = np.array([keys[1] for _, keys in present], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(counts)])
     stride = present[0][1][2]
-    times, values = assimp_abi.gather_keys(
+    times, values = abi.gather_keys(
         [(ctypes.cast(pointer, ctypes.c_void_p).value, count) for _, (pointer, count, _) in present],
         stride, width)
     times /= tps

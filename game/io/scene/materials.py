@@ -12,7 +12,7 @@ import os
 import numpy as np
 
 from game.core.model import Material
-from game.io import assimp_abi
+from game.io.assimp import abi
 
 _FLOAT, _STRING = 1, 3            # aiPropertyTypeInfo
 _DIFFUSE_TEXTURE = 1              # aiTextureType_DIFFUSE
@@ -32,7 +32,7 @@ def _read_material(material, path: str) -> Material:
     out = Material()
     for k in range(material.mNumProperties):
         prop = material.mProperties[k].contents
-        key = assimp_abi.ai_string(prop.mKey)
+        key = abi.ai_string(prop.mKey)
         if not prop.mData or prop.mDataLength == 0:
             continue
         data = ctypes.string_at(prop.mData, prop.mDataLength)

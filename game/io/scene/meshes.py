@@ -11,7 +11,7 @@ import ctypes
 import numpy as np
 
 from game.core.model import Mesh
-from game.io import assimp_abi
+from game.io.assimp import abi
 from game.io.scene.nodes import Nodes
 
 TRIANGLES = 0x4                   # aiPrimitiveType_TRIANGLE
@@ -23,16 +23,16 @@ def read_mesh(mesh, lib) -> dict:
     bones = []
     for b in range(mesh.mNumBones):
         bone = ctypes.cast(mesh.mBones[b], ctypes.POINTER(lib.structs.FixedBone)).contents
-        weights = assimp_abi.float_array(bone.mWeights, bone.mNumWeights, 2, dtype=np.uint32)
-        bones.append((assimp_abi.ai_string(bone.mName), assimp_abi.matrix4(bone.mOffsetMatrix),
+        weights = abi.float_array(bone.mWeights, bone.mNumWeights, 2, dtype=np.uint32)
+        bones.append((abi.ai_string(bone.mName), abi.matrix4(bone.mOffsetMatrix),
                       weights[:, 0], weights[:, 1].view(np.float32)))
     uv = mesh.mTextureCoords[0]
     return {
-        "name": assimp_abi.ai_string(mesh.mName),
+        "name": abi.ai_string(mesh.mName),
         "triangles": (mesh.mPrimitiveTypes & 0xF) == TRIANGLES,
-        "vertices": assimp_abi.float_array(mesh.mVertices, nv, 3),
-        "normals": assimp_abi.float_array(mesh.mNormals, nv, 3) if mesh.mNormals else np.zeros((nv, 3), np.float32),
-        "uvs": assimp_abi.float_array(uv, nv, 3)[:, :2] if uv else None,
+        "vertices": abi.float_array(mesh.mVertices, nv, 3),
+        "normals": abi.float_array(mesh.mNormals, nv, 3) if mesh.mNormals else np.zeros((nv, 3), np.float32),
+        "uvs": abi.float_array(uv, nv, 3)[:, :2] if uv else None,
         "faces": _read_faces(mesh.mFaces, mesh.mNumFaces) if (mesh.mPrimitiveTypes & 0xF) == TRIANGLES else np.zeros((0, 3), np.uint32),
         "material": int(mesh.mMaterialIndex),
         "bone_names": [b[0] for b in bones],

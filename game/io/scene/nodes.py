@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from game.core.model import FBX_HELPER_MARK
-from game.io import assimp_abi
+from game.io.assimp import abi
 
 
 @dataclass
@@ -34,9 +34,9 @@ def read_nodes(root_ptr) -> Nodes:
         ptr, parent = stack.pop()
         node = ptr.contents
         index = len(names)
-        names.append(assimp_abi.ai_string(node.mName))
+        names.append(abi.ai_string(node.mName))
         parents.append(parent)
-        mats.append(assimp_abi.matrix4(node.mTransformation))
+        mats.append(abi.matrix4(node.mTransformation))
         meshes.append([node.mMeshes[k] for k in range(node.mNumMeshes)] if node.mMeshes else [])
         children = [node.mChildren[k] for k in range(node.mNumChildren)] if node.mChildren else []
         children = [child for child in children if child]       # some importers leave NULLs

@@ -1,6 +1,6 @@
 """Read a model file through libassimp into plain :class:`game.core.model.Model` data.
 
-The scene is read through ctypes (layouts from :mod:`game.io.assimp_abi`), key
+The scene is read through ctypes (the library and its checked layout from :mod:`game.io.assimp`), key
 arrays are copied as whole numpy arrays, and the scene is released before
 returning.  Which nodes become joints: every node that is a bone of a mesh
 or the target of an animation channel, all their ancestors below the scene
@@ -21,10 +21,9 @@ import os
 
 from game.core.errors import ModelError
 from game.core.model import Model
-from game.io import assimp_abi
+from game.io.assimp.abi import IMPORT_FLAGS
+from game.io.assimp.library import library
 from game.io.scene import clips, materials, meshes, nodes, skeleton
-
-IMPORT_FLAGS = 0x8 | 0x8000 | 0x40   # Triangulate | SortByPType | GenSmoothNormals (if absent)
 
 
 def check_readable(path: str) -> None:
@@ -46,7 +45,7 @@ def read_file(path: str) -> Model:
     refuses it."""
     source = os.path.basename(path) or path
     check_readable(path)
-    lib = assimp_abi.library()
+    lib = library()
     scene_ptr = lib.import_file(os.fsencode(path), IMPORT_FLAGS)
     if not scene_ptr:
         raise ModelError(path, f"not a model assimp can read ({lib.error_string().strip()})")

@@ -1,8 +1,10 @@
 """The import worker process itself: ``python -m game.io.worker.child READ_FD WRITE_FD MEMORY_LIMIT``.
 
 Started by :class:`game.io.worker.process.ImportWorker`, never by hand.  It
-limits its own address space to MEMORY_LIMIT bytes, warms up (heap pages,
-libassimp, one tiny import), says ready, then serves paths one at a time:
+limits its own address space to MEMORY_LIMIT bytes, warms up (heap pages;
+libassimp opened and its layout checked on a generated file,
+:mod:`game.io.assimp.library`; one tiny import), says ready with the library
+it uses (or why it has none), then serves paths one at a time:
 each file is read (:func:`game.io.scene.read.read_file`), sanitised
 (:func:`game.io.sanitize.model.sanitize_model`) and its clips packed (a
 ClipLibrary), so the model arrives ready to play; the reply is the model
@@ -18,6 +20,7 @@ import tempfile
 
 from game.anim.clip_library import ClipLibrary
 from game.core.errors import ModelError
+from game.io.assimp.library import library
 from game.io.sanitize.model import sanitize_model
 from game.io.scene.read import read_file
 from game.io.worker import transport
@@ -46,8 +49,7 @@ def serve(conn, memory_limit: int) -> None:
     _limit_memory(memory_limit)
     transport.remove_stale_files()
     _keep_heap_warm()
-    _warm_up()
-    conn.send(("ready", os.getpid()))
+    conn.send(("ready", os.getpid()) + _warm_up())
     while True:
         try:
             path = conn.recv()
@@ -99,9 +101,15 @@ def _keep_heap_warm(megabytes: int = 48) -> None:
         pass
 
 
-def _warm_up() -> None:
-    """Open libassimp and run the whole import path once on a tiny file, so
-    the first real import pays no one-off costs."""
+def _warm_up() -> tuple[str, str]:
+    """Open libassimp (checking its layout) and run the whole import path
+    once on a tiny file, so the first real import pays no one-off costs.
+    Returns (the library's description, "") or ("", the problem): a
+    library that cannot be opened or checked fails every load the same way."""
+    try:
+        described = library().describe()
+    except ModelError as exc:
+        return "", str(exc)
     fd, name = tempfile.mkstemp(suffix=".bvh")
     try:
         with os.fdopen(fd, "w") as handle:
@@ -111,6 +119,7 @@ def _warm_up() -> None:
         pass
     finally:
         os.unlink(name)
+    return described, ""
 
 
 if __name__ == "__main__":

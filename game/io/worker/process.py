@@ -7,7 +7,10 @@ an address-space limit (:data:`MEMORY_LIMIT`, bytes), and the caller waits
 at most a time limit (:data:`TIME_LIMIT`, seconds).  A crash, a timeout or
 running out of memory in the worker becomes one :class:`ModelError` naming
 the file; the worker is then replaced for the next import.  The model comes
-back through :mod:`game.io.worker.transport`, ready to play.
+back through :mod:`game.io.worker.transport`, ready to play.  The worker
+opens the libassimp that ``VIEWER_ASSIMP`` chooses (:mod:`game.io.assimp.locate`)
+and says which when ready (:attr:`ImportWorker.library`); a worker started
+under another choice is replaced before it imports.
 """
 from __future__ import annotations
 
@@ -19,6 +22,7 @@ import sys
 import threading
 
 from game.core.errors import ModelError
+from game.io.assimp import locate
 from game.io.worker import transport
 
 TIME_LIMIT = float(os.environ.get("VIEWER_IMPORT_SECONDS", "15"))
@@ -41,6 +45,9 @@ class ImportWorker:
         self.conn = None
         self._ready = False
         self._lock = threading.Lock()
+        self._choice = None             # VIEWER_ASSIMP when the process started
+        self.library = ""               # which libassimp the worker opened (when ready)
+        self.library_problem = ""       # or why it could not
 
     def start(self) -> None:
         """Start the worker process (returns at once; it gets ready in the background).
@@ -49,7 +56,10 @@ class ImportWorker:
         multiprocessing's spawn, which would re-run the caller's main script).
         """
         if self.process is not None and self.process.poll() is None:
-            return
+            if self._choice == locate.setting():
+                return
+            self.stop()                           # VIEWER_ASSIMP changed: a new library
+        self._choice = locate.setting()
         from_parent, to_child = os.pipe()      # (read end, write end)
         from_child, to_parent = os.pipe()
         env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
@@ -75,9 +85,10 @@ class ImportWorker:
             self.stop()
             raise ModelError(path, f"the import worker did not start within {START_LIMIT:g} s")
         try:
-            self.conn.recv()
+            ready = self.conn.recv()
         except EOFError:
             self._died(path, "while starting")
+        self.library, self.library_problem = ready[2:4]
         self._ready = True
 
     def load(self, path: str):

@@ -1,11 +1,12 @@
-"""The C ABI of the installed libassimp, read through ctypes.
+"""The C ABI of libassimp as the viewer reads it through ctypes.
 
-pyassimp finds and opens libassimp and supplies most struct layouts, but
-pyassimp 5.2.5's ``Bone`` lacks ``mArmature`` and ``mNode`` (present in
-libassimp 5.1+), and its key structs follow 5.2.  This module checks the
-library's version, fixes the layouts that differ and exposes key arrays as
-zero-copy numpy views.  Nothing here outlives the imported scene: callers copy
-what they keep before :func:`release` is called.
+pyassimp's struct definitions supply most layouts, but pyassimp 5.2.5's
+``Bone`` lacks ``mArmature`` and ``mNode`` (present in libassimp 5.1+), and
+its key structs follow 5.2.  This module holds the layout facts that vary
+between versions (checked against the real library by
+:mod:`game.io.assimp.probe`), the fixed ``Bone`` and the copies of C arrays
+into numpy.  Nothing here outlives the imported scene: callers copy what they
+keep before the scene is released.
 
 Quaternions in assimp memory are stored **w, x, y, z** (the order used in
 the whole project).
@@ -18,8 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.core.errors import ModelError
-
 
 @dataclass(frozen=True)
 class Layout:
@@ -30,24 +29,40 @@ class Layout:
     quat_key_stride: int
 
 
-# Layouts known from the upstream headers.  5.2 is the one tested here
-# (Debian 12's libassimp5 5.2.5); 5.3/5.4 add ``mInterpolation`` to the
-# keys, which pads ``aiQuatKey`` from 24 to 32 bytes (``aiVectorKey`` stays 24).
-_KNOWN_LAYOUTS = {
-    (5, 1): (24, 24),
-    (5, 2): (24, 24),
-    (5, 3): (24, 32),
-    (5, 4): (24, 32),
-}
+# Layouts known from the upstream headers (byte offsets compared with
+# offsetof on the 5.2.5 and 6.0.5 headers), each checked on the real library
+# at start (game.io.assimp.probe).  Tested here: 5.2 (Debian 12's libassimp5,
+# which reports 5.2.4) and 6.0 (the cmeel-assimp wheel's 6.0.5).  Upstream
+# commit da281b7f (first in v5.4.3) adds ``mInterpolation`` to the keys, which
+# pads ``aiQuatKey`` from 24 to 32 bytes (``aiVectorKey`` stays 24: the field
+# fills its padding).  Every other struct the viewer reads is laid out the same
+# in 5.2.5 and 6.0.5.
+IMPORT_FLAGS = 0x8 | 0x8000 | 0x40   # Triangulate | SortByPType | GenSmoothNormals (if absent)
 
-_PATCHED = False
-_LIB = None
+_VECTOR_KEY_STRIDE = 24
+_QUAT_KEY_WITH_INTERPOLATION = (5, 4, 3)     # the first release with 32-byte aiQuatKey
+_SUPPORTED = ((5, 1), (5, 2), (5, 3), (5, 4), (6, 0))
 
 
-def _patch_bone_struct(structs) -> None:
-    """Give pyassimp's Bone the two node pointers libassimp >= 5.1 has."""
-    global _PATCHED
-    if _PATCHED:
+def layout_for(version: tuple[int, int, int]) -> Layout | None:
+    """The layout this viewer knows for a libassimp ``version`` (major,
+    minor, patch), or None for a version it does not know."""
+    version = tuple(version)
+    if tuple(version[:2]) not in _SUPPORTED:
+        return None
+    quat = 32 if version >= _QUAT_KEY_WITH_INTERPOLATION else 24
+    return Layout(version, _VECTOR_KEY_STRIDE, quat)
+
+
+def supported_versions() -> str:
+    """"5.1-5.4, 6.0": the major.minor versions :func:`layout_for` knows."""
+    return "5.1-5.4, 6.0"
+
+
+def fix_bone_struct(structs) -> None:
+    """Give pyassimp's Bone the two node pointers libassimp >= 5.1 has, as
+    ``structs.FixedBone`` (pyassimp 5.2.5's ``Bone`` lacks them)."""
+    if hasattr(structs, "FixedBone"):
         return
 
     class Bone(ctypes.Structure):
@@ -61,54 +76,6 @@ def _patch_bone_struct(structs) -> None:
         ]
 
     structs.FixedBone = Bone
-    _PATCHED = True
-
-
-class Library:
-    """The opened libassimp: import/release functions and the layout."""
-
-    def __init__(self):
-        try:
-            from pyassimp import helper, structs
-        except Exception as exc:  # pyassimp raises its own error when no .so
-            raise ModelError("libassimp", f"cannot load the assimp library ({exc}); "
-                             "install the Debian/Ubuntu package libassimp5") from exc
-        found = helper.search_library()
-        self.import_file = found[0]
-        self.release_import = found[4]
-        self.dll = found[5]
-        self.structs = structs
-        _patch_bone_struct(structs)
-        self.layout = self._read_layout()
-        self.dll.aiGetErrorString.restype = ctypes.c_char_p
-
-    def _read_layout(self) -> Layout:
-        version = tuple(int(self._uint_fn(name)) for name in
-                        ("aiGetVersionMajor", "aiGetVersionMinor", "aiGetVersionPatch"))
-        strides = _KNOWN_LAYOUTS.get(version[:2])
-        if strides is None:
-            raise ModelError("libassimp", "unknown libassimp version %d.%d.%d: its struct layout "
-                             "is not known to this viewer (supported: 5.1-5.4)" % version)
-        return Layout(version, *strides)
-
-    def _uint_fn(self, name: str) -> int:
-        fn = getattr(self.dll, name, None)
-        if fn is None:
-            return 0
-        fn.restype = ctypes.c_uint
-        return fn()
-
-    def error_string(self) -> str:
-        msg = self.dll.aiGetErrorString()
-        return msg.decode("utf-8", "replace") if msg else "unknown error"
-
-
-def library() -> Library:
-    """The process-wide :class:`Library` (opened on first use)."""
-    global _LIB
-    if _LIB is None:
-        _LIB = Library()
-    return _LIB
 
 
 def ai_string(s) -> str:
