@@ -5,7 +5,9 @@
 
 The corpus is
 
-* every file of the Debian package assimp-testmodels (``/usr/share/assimp/models``),
+* every file of the package assimp-testmodels (its folder found as
+  tests/model_files.py finds it: ``$VIEWER_TEST_MODELS``, the folder dpkg
+  says the package installed, ``<prefix>/share/assimp/models``; or ``--models``),
   including ``invalid/`` and the non-model files (.txt, .png, .bin, ...) that
   live there.  These are referenced in place, never copied;
 * for each animated model of :data:`ANIMATED`, ``K`` truncated mutants (cut at
@@ -42,14 +44,18 @@ from dataclasses import dataclass
 from urllib.parse import unquote
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-MODELS_DIR = "/usr/share/assimp/models"
+TESTS = os.path.join(ROOT, "tests")
+if TESTS not in sys.path:
+    sys.path.insert(0, TESTS)
+import model_files  # noqa: E402  (tests/model_files.py: where the test models are)
+
 DEFAULT_OUT = os.path.join(ROOT, "out", "corpus")
 DEFAULT_SEED = 0
 DEFAULT_MUTANTS = 5
 MANIFEST = "manifest.jsonl"
 MUTANTS_SUBDIR = "mutants"
 
-# Animated models of assimp-testmodels (paths under MODELS_DIR): the twelve
+# Animated models of assimp-testmodels (paths under its folder): the twelve
 # named by the issue, then a few more that `assimp info` reports animations for,
 # to exercise other importers' animation code (3DS, an HL1 MDL without
 # companions, a glTF with a separate .bin buffer).
@@ -134,8 +140,23 @@ def is_text(data: bytes) -> bool:
 
 # -- the corpus --------------------------------------------------------------
 
-def original_files(models_dir: str = MODELS_DIR) -> list[str]:
+def find_models_dir(models_dir: str | None = None) -> str:
+    """``models_dir`` when given, else the test models' folder found by tests/model_files.py;
+    FileNotFoundError (saying how to get it) when that is no folder."""
+    if models_dir is None:
+        found = model_files.models_dir()
+        if found is None:
+            raise FileNotFoundError(model_files.missing_reason())
+        return found
+    if not os.path.isdir(models_dir):
+        raise FileNotFoundError(f"{models_dir}: no such folder (the test models are the package "
+                                f"{model_files.PACKAGE}: see --models)")
+    return models_dir
+
+
+def original_files(models_dir: str | None = None) -> list[str]:
     """Every file under the models folder, as sorted paths relative to it."""
+    models_dir = find_models_dir(models_dir)
     found = []
     for top, dirs, files in os.walk(models_dir):
         dirs.sort()
@@ -145,8 +166,9 @@ def original_files(models_dir: str = MODELS_DIR) -> list[str]:
 
 
 def plan(seed: int = DEFAULT_SEED, mutants: int = DEFAULT_MUTANTS,
-         models_dir: str = MODELS_DIR, animated=ANIMATED) -> list[Spec]:
+         models_dir: str | None = None, animated=ANIMATED) -> list[Spec]:
     """The mutants of the corpus, in a fixed order, without writing anything."""
+    models_dir = find_models_dir(models_dir)
     specs = []
     for origin in animated:
         path = os.path.join(models_dir, origin)
@@ -163,7 +185,8 @@ def plan(seed: int = DEFAULT_SEED, mutants: int = DEFAULT_MUTANTS,
     return specs
 
 
-def original_entries(models_dir: str = MODELS_DIR) -> list[dict]:
+def original_entries(models_dir: str | None = None) -> list[dict]:
+    models_dir = find_models_dir(models_dir)
     return [{"path": os.path.join(models_dir, rel), "origin": rel, "kind": "original", "seed": None}
             for rel in original_files(models_dir)]
 
@@ -256,9 +279,9 @@ def mutate(data: bytes, kind: str, index: int, seed: int) -> tuple[bytes, str]:
 
 # -- companion files ---------------------------------------------------------
 
-def companions(origin: str, models_dir: str = MODELS_DIR) -> list[str]:
+def companions(origin: str, models_dir: str | None = None) -> list[str]:
     """Files the original refers to (relative to its folder) that a mutant needs beside it."""
-    path = os.path.join(models_dir, origin)
+    path = os.path.join(find_models_dir(models_dir), origin)
     folder = os.path.dirname(path)
     stem, ext = os.path.splitext(os.path.basename(path))
     found: list[str] = []
@@ -295,8 +318,9 @@ def companions(origin: str, models_dir: str = MODELS_DIR) -> list[str]:
 
 # -- writing -----------------------------------------------------------------
 
-def write_mutant(spec: Spec, out: str, models_dir: str = MODELS_DIR) -> dict:
+def write_mutant(spec: Spec, out: str, models_dir: str | None = None) -> dict:
     """Write one mutant (and copies of its companions) under ``out``; its manifest entry."""
+    models_dir = find_models_dir(models_dir)
     source = os.path.join(models_dir, spec.origin)
     with open(source, "rb") as f:
         data = f.read()
@@ -339,10 +363,10 @@ def read_manifest(path: str) -> list[dict]:
 
 
 def make_corpus(out: str = DEFAULT_OUT, seed: int = DEFAULT_SEED, mutants: int = DEFAULT_MUTANTS,
-                models_dir: str = MODELS_DIR) -> tuple[list[dict], str]:
-    """Write the mutants and the manifest; return (entries, manifest path)."""
-    if not os.path.isdir(models_dir):
-        raise FileNotFoundError(f"{models_dir}: no such folder (install the Debian package assimp-testmodels)")
+                models_dir: str | None = None) -> tuple[list[dict], str]:
+    """Write the mutants and the manifest; return (entries, manifest path).
+    ``models_dir`` None: the test models' folder found by tests/model_files.py."""
+    models_dir = find_models_dir(models_dir)
     os.makedirs(out, exist_ok=True)
     clear_mutants(out)
     entries = original_entries(models_dir)
@@ -358,7 +382,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"corpus seed (default {DEFAULT_SEED})")
     parser.add_argument("--mutants", type=int, default=DEFAULT_MUTANTS, metavar="K",
                         help=f"mutants of each kind per animated model (default {DEFAULT_MUTANTS})")
-    parser.add_argument("--models", default=MODELS_DIR, help=f"test models folder (default {MODELS_DIR})")
+    parser.add_argument("--models", default=None, metavar="DIR",
+                        help=f"test models folder (default: ${model_files.ENV}, else the folder of the "
+                             f"installed package {model_files.PACKAGE}, else <prefix>/share/assimp/models)")
     args = parser.parse_args(argv)
     if args.mutants < 0:
         parser.error("--mutants must be >= 0")

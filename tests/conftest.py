@@ -6,15 +6,14 @@ import pytest
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-MODELS = "/usr/share/assimp/models"
+from model_files import require_models  # noqa: E402
 
 
 @pytest.fixture
 def models():
-    """Folder of the Debian package assimp-testmodels (installed by ./test.sh)."""
-    if not os.path.isdir(MODELS):
-        pytest.fail(f"{MODELS} is missing: install the Debian package assimp-testmodels (./test.sh does)")
-    return MODELS
+    """Folder of the assimp test models (package assimp-testmodels, installed by ./test.sh),
+    found by tests/model_files.py; the test skips when there is none."""
+    return require_models()
 
 
 @pytest.fixture

@@ -12,10 +12,11 @@ from game.core import vqs
 
 import builders
 from builders import axis_angle
+from model_files import model_path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ASSETS = os.path.join(ROOT, "assets", "models")
-SIMPLE_SKIN = "/usr/share/assimp/models/glTF2/simple_skin/simple_skin.gltf"
+SIMPLE_SKIN = "glTF2/simple_skin/simple_skin.gltf"      # in the test models' folder
 Z = (0, 0, 1)
 X = (1, 0, 0)
 RULE = (diagnostics.JUMP_FACTOR, diagnostics.JUMP_FLOOR)
@@ -249,18 +250,29 @@ def test_long_clip_matches_the_reference():
     assert len(table.of_kind("sign")) > 100 and len(table.of_kind("jump")) > 10
 
 
+MOCAP_ASSETS = {"01_01": os.path.join(ASSETS, "01_01.bvh"),
+                "Boxing_Toes": os.path.join(ASSETS, "Boxing_Toes.bvh")}
+MOCAP_MODELS = {"01_03": "BVH/01_03.bvh", "simple_skin": SIMPLE_SKIN}     # in the test models' folder
+
+
+class _Mocap(dict):
+    """Each model loaded on its first use (then kept); one of the test models' folder
+    skips the test that asks for it when that folder is absent."""
+
+    def __missing__(self, name):
+        from game.io.load import load_model
+        path = MOCAP_ASSETS[name] if name in MOCAP_ASSETS else model_path(MOCAP_MODELS[name])
+        self[name] = model = load_model(path)
+        return model
+
+
 @pytest.fixture(scope="module")
 def mocap():
-    from game.io.load import load_model
-    return {name: load_model(path) for name, path in [
-        ("01_01", os.path.join(ASSETS, "01_01.bvh")),
-        ("Boxing_Toes", os.path.join(ASSETS, "Boxing_Toes.bvh")),
-        ("01_03", "/usr/share/assimp/models/BVH/01_03.bvh"),
-        ("simple_skin", SIMPLE_SKIN)]}
+    return _Mocap()
 
 
 @pytest.mark.parametrize("name", ["01_01", "Boxing_Toes", "01_03"])
-def test_real_mocap_matches_the_reference(mocap, name, models):
+def test_real_mocap_matches_the_reference(mocap, name):
     clip = mocap[name].clips[0]
     assert_same(diagnostics.rotation_flips(clip), reference_flips(clip), atol_degrees=1e-4)
 

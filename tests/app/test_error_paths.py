@@ -114,12 +114,12 @@ def test_wrap_lines_breaks_at_spaces_then_after_slashes_then_anywhere():
 
     def measure(text):
         return 10.0 * len(text)                    # 10 pixels a character
-    text = ("error: /usr/share/assimp/models/X/BCN_Epileptic.X: not a model assimp can read "
+    text = ("error: /home/user/assimp/models/X/BCN_Epileptic.X: not a model assimp can read "
             "(still showing the previous model)")
     lines = wrap_lines(text, 200, measure)
     assert all(measure(line) <= 200 for line in lines)
     assert "".join(lines).replace(" ", "") == text.replace(" ", "")     # nothing lost
-    assert lines[0] == "error:" and lines[1] == "/usr/share/assimp/"       # after a "/"
+    assert lines[0] == "error:" and lines[1:3] == ["/home/user/assimp/", "models/X/"]     # after a "/"
     assert lines[-1] == "the previous model)"
     assert wrap_lines("abcdefghij", 35, measure) == ["abc", "def", "ghi", "j"]
     assert wrap_lines("", 100, measure) == [""] and wrap_lines("short", 100, measure) == ["short"]
@@ -141,7 +141,7 @@ def test_the_status_text_wraps_inside_a_narrow_window_offscreen():
         text_pass = text.TextPass()
         overlays = Overlays()
         overlays.hud = False                     # only the status: its pixels are the lit ones
-        message = ("error: /usr/share/assimp/models/X/BCN_Epileptic.X: not a model assimp can "
+        message = ("error: /home/user/assimp/models/X/BCN_Epileptic.X: not a model assimp can "
                    "read (FBX-Parser (TOK_DATA, line 2, col 0) unexpected token, expected TOK_KEY) "
                    "(still showing the previous model)")
         window.switch_to()

@@ -7,6 +7,8 @@ import pytest
 
 from game.app.viewer import STEP, Viewer
 
+from model_files import model_path
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
 
@@ -204,7 +206,7 @@ def test_crowd_grid_phases_and_keys():
 
 # --- F5 keeps the working state (issue 12 item 5) ------------------------------------------------
 
-MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips: reference, walk, ...
+MAN = "MDL/MDL (HL1)/man.mdl"     # under models_dir(): 6 clips: reference, walk, ...
 
 
 def _reload(viewer):
@@ -222,9 +224,7 @@ def _camera_view(camera):
 
 def test_f5_keeps_the_working_state():
     from game.ui import bindings, camera_math
-    if not os.path.isfile(MAN):
-        pytest.fail(f"{MAN} is missing: install the Debian package assimp-testmodels (./test.sh does)")
-    v = Viewer(MAN, synchronous=True, crowd=3)
+    v = Viewer(model_path(MAN), synchronous=True, crowd=3)
     try:
         v.ui.set_size(800, 600)
         v.ui.choose_clip(1)                                   # "walk"

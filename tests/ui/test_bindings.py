@@ -5,7 +5,6 @@ code (and no code names an action the table lacks), and that every binding
 has an effect when it is used on a real viewer."""
 import ast
 import dataclasses
-import os
 import pathlib
 import re
 
@@ -17,8 +16,10 @@ from components.view.input_state import CTRL_PREFIX
 from game.ui import bindings, camera_math
 from game.ui.bindings import BINDINGS
 
+from model_files import model_path
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent.parent
-MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips
+MAN = "MDL/MDL (HL1)/man.mdl"                # in the test models' folder: 6 clips
 KEYS = [b for b in BINDINGS if b.device == "key"]
 MOUSE = [b for b in BINDINGS if b.device == "mouse"]
 
@@ -195,9 +196,7 @@ def test_the_dispatch_tables_are_the_tables_keys():
 
 def _viewer():
     from game.app.viewer import Viewer
-    if not os.path.isfile(MAN):
-        pytest.fail(f"{MAN} is missing: install the Debian package assimp-testmodels (./test.sh does)")
-    viewer = Viewer(MAN, synchronous=True)
+    viewer = Viewer(model_path(MAN), synchronous=True)
     viewer.ui.set_size(800, 600)
     playback = viewer.playback()
     playback.playing = False            # nothing moves by itself

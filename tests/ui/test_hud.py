@@ -13,8 +13,10 @@ import pytest
 
 from game.ui import bindings, hud
 
+from model_files import model_path
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips
+MAN = "MDL/MDL (HL1)/man.mdl"                # in the test models' folder: 6 clips
 BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
 TIMINGS = {"control": 0.0001, "animate": 0.00234}                 # seconds
 FIRST = "man.mdl   FPS  59.9"
@@ -127,9 +129,7 @@ def test_the_profiling_text():
 @pytest.fixture
 def viewer():
     from game.app.viewer import Viewer
-    if not os.path.isfile(MAN):
-        pytest.fail(f"{MAN} is missing: install the Debian package assimp-testmodels (./test.sh does)")
-    v = Viewer(MAN, synchronous=True)
+    v = Viewer(model_path(MAN), synchronous=True)
     v.ui.set_size(800, 600)
     v.fps, v.render_ms, v.frame_timings = 59.94, 1.25, dict(TIMINGS)
     playback = v.playback()
@@ -140,7 +140,7 @@ def viewer():
 
 def test_the_viewers_text_without_a_model():
     from game.app.viewer import Viewer
-    v = Viewer(MAN)                             # loading in the background: nothing shown yet
+    v = Viewer(model_path(MAN))                 # loading in the background: nothing shown yet
     try:
         assert v.hud_text() == f"FPS -\n{LAST}"
         v.fps, v.render_ms, v.frame_timings = 59.94, 1.25, dict(TIMINGS)

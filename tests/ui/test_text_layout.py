@@ -18,7 +18,7 @@ HUD = ["01_01.bvh   FPS 60.0",
 PANEL = ["Hips  (joint 0)", "parent    (root)", "children  " + ", ".join(f"Child{k}" for k in range(40))] + \
         [f"world t   {k:10.4f}{k:10.4f}{k:10.4f}" for k in range(9)]
 HELP = [f"{'Shift+Ctrl+' + str(k):<20} does thing number {k}" for k in range(40)]
-ERROR = "error: /usr/share/assimp/models/X/BCN_Epileptic.X: not a model assimp can read (still showing the previous model)"
+ERROR = "error: /home/user/assimp/models/X/BCN_Epileptic.X: not a model assimp can read (still showing the previous model)"
 
 
 @pytest.mark.parametrize("size", SIZES)

@@ -18,15 +18,15 @@ from game.anim import crossfade, root_motion
 from game.app.viewer import STEP, Viewer
 from game.ui import camera_math, viewer_ui
 
+from model_files import model_path
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")          # 1 clip, 2752 frames, 38 joints
-MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips: reference, walk, arms_up x4
+MAN = "MDL/MDL (HL1)/man.mdl"     # under models_dir(): 6 clips: reference, walk, arms_up x4
 W, H = 800, 600
 
 
 def make(path, **kwargs) -> Viewer:
-    if path == MAN and not os.path.isfile(MAN):
-        pytest.fail(f"{MAN} is missing: install the Debian package assimp-testmodels (./test.sh does)")
     viewer = Viewer(path, synchronous=True, **kwargs)
     viewer.ui.set_size(W, H)
     return viewer
@@ -41,7 +41,7 @@ def cmu():
 
 @pytest.fixture
 def man():
-    viewer = make(MAN, crowd=3)
+    viewer = make(model_path(MAN), crowd=3)
     yield viewer
     viewer.close()
 
@@ -636,7 +636,7 @@ def test_select_applies_to_the_first_model_only():
 
 
 def test_characters_added_later_play_the_clip_shown():
-    viewer = Viewer(MAN, synchronous=True)
+    viewer = Viewer(model_path(MAN), synchronous=True)
     try:
         viewer.ui.set_size(800, 600)
         viewer.ui.choose_clip(1)

@@ -12,7 +12,7 @@ from game.ui.text_layout import PAD, inside, overlaps
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")
-STATUS = "error: /usr/share/assimp/models/X/BCN_Epileptic.X: not a model assimp can read"
+STATUS = "error: /home/user/assimp/models/X/BCN_Epileptic.X: not a model assimp can read"
 
 
 @pytest.mark.parametrize("size", [(640, 360), (800, 600), (960, 540), (1280, 720), (1920, 1080)])

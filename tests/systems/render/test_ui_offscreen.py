@@ -16,9 +16,11 @@ import pytest
 
 from game.ui import camera_math
 
+from model_files import model_path
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")
-MAN = "/usr/share/assimp/models/MDL/MDL (HL1)/man.mdl"            # 6 clips
+MAN = "MDL/MDL (HL1)/man.mdl"                # in the test models' folder: 6 clips
 SIZE = (640, 480)
 W, H = SIZE
 
@@ -27,7 +29,7 @@ def open_viewer(path, **kwargs):
     from game.app.viewer import Viewer
     from systems.render.render import RenderSystem
     if not os.path.isfile(path):
-        pytest.fail(f"{path} is missing: install the Debian package assimp-testmodels (./test.sh does)")
+        pytest.fail(f"{path} is missing")
     viewer = Viewer(path, synchronous=True, **kwargs)
     viewer.playback().playing = False
     return viewer, RenderSystem(viewer.world.store)
@@ -174,7 +176,7 @@ def test_the_inspector_panel_appears_top_right_after_selecting(window, cmu):
 
 def test_the_open_clip_list_draws_its_rows_above_the_timeline(window):
     from systems.render import ui_draw
-    viewer, renderer = open_viewer(MAN)
+    viewer, renderer = open_viewer(model_path(MAN))
     try:
         viewer.overlays.grid = False
         viewer.ui.set_size(W, H)
