@@ -1,21 +1,26 @@
 #!/usr/bin/env bash
 # First-run set-up, called by ./run.sh and ./test.sh; quick when all is in place.
-#   scripts/setup.sh          system library + virtual environment for the viewer
-#   scripts/setup.sh --test   also the real test models (assimp-testmodels),
-#                             Mesa's EGL + software OpenGL for offscreen rendering
-#                             and Xvfb (the real window's tests)
-# System packages come from apt-get: directly as root, else through sudo, else
-# a one-line message naming what to install.  Python packages are pinned in
-# requirements.txt and installed into .venv/ (re-installed when that file changes).
-# Each step says what it installs and shows apt-get's and pip's own progress.
+#   scripts/setup.sh          the virtual environment for the viewer (.venv/: the
+#                             pinned Python packages, libassimp 6.0.5 among them from
+#                             the cmeel-assimp wheel: no root needed), and on
+#                             Debian/Ubuntu a check that OpenGL, EGL and fonts are there
+#   scripts/setup.sh --test   also the real test models (assimp-testmodels), the
+#                             system libassimp5 (the loader tests run on both
+#                             libraries), Mesa's EGL + software OpenGL for offscreen
+#                             rendering and Xvfb (the real window's tests)
+# Missing system packages come from apt-get: directly as root, else through sudo;
+# without either (or on another system) the step says what to install and goes on.
+# Python packages are pinned in requirements.txt and installed into .venv/
+# (re-installed when that file changes).  Each step shows apt-get's and pip's progress.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# the model importer, OpenGL and fonts for the window and --screenshot
-packages=(libassimp5 libgl1 libegl1 libfontconfig1 fonts-dejavu-core)
+# OpenGL, EGL and fonts for the window and --screenshot (the importer comes from pip)
+packages=(libgl1 libegl1 libfontconfig1 fonts-dejavu-core)
 if [[ "${1:-}" == "--test" ]]; then
-    # real test models; Mesa's EGL and software OpenGL for the offscreen render tests
-    packages+=(assimp-testmodels libegl-mesa0 libgl1-mesa-dri)
+    # real test models; the system libassimp (tests run on it beside the wheel's);
+    # Mesa's EGL and software OpenGL for the offscreen render tests
+    packages+=(assimp-testmodels libassimp5 libegl-mesa0 libgl1-mesa-dri)
     # a virtual display for the real window's drag-and-drop test (tests/app/test_xdnd.py)
     command -v Xvfb >/dev/null 2>&1 || packages+=(xvfb)
 fi
@@ -50,13 +55,14 @@ apt_install() {
         if command -v sudo >/dev/null 2>&1; then
             runner=(sudo)
         else
-            say "missing system packages; please install them: apt-get install ${want[*]}"
-            exit 1
+            say "these system packages are not installed: ${want[*]}; going on without them" \
+                "(as root: apt-get install ${want[*]})"
+            return 0
         fi
     fi
     if ! command -v apt-get >/dev/null 2>&1; then
-        say "missing system packages and no apt-get here; please install: ${want[*]}"
-        exit 1
+        say "these system packages are not installed and there is no apt-get: ${want[*]}"
+        return 0
     fi
     say "installing system packages with apt-get: ${want[*]}"
     say "apt-get update (the package lists)"
@@ -69,14 +75,31 @@ apt_install() {
 
 PY=$(find_python) || { say "Python 3.11 or newer is needed (not found as python3)"; exit 1; }
 
-needed=($(missing_packages "${packages[@]}"))
-if ! "$PY" -c 'import venv, ensurepip' >/dev/null 2>&1; then
-    needed+=(python3-venv)
+sha256() { "$PY" -c 'import hashlib, sys; print(hashlib.sha256(b"".join(open(f, "rb").read() for f in sys.argv[1:])).hexdigest())' "$@"; }
+
+if command -v dpkg-query >/dev/null 2>&1; then
+    needed=($(missing_packages "${packages[@]}"))
+    if ! "$PY" -c 'import venv, ensurepip' >/dev/null 2>&1; then
+        needed+=(python3-venv)
+    fi
+    apt_install "${needed[@]}"
+else
+    # not Debian/Ubuntu: the system part is the user's (README, "Other systems")
+    if [[ ! -x .venv/bin/python ]]; then
+        say "not a Debian/Ubuntu system: OpenGL 3.3, EGL and a font must be installed" \
+            "(README, \"Other systems\")"
+    fi
+    if [[ "${1:-}" == "--test" ]] && [[ -z "${VIEWER_TEST_MODELS:-}" ]]; then
+        say "the model tests need assimp's test models: set VIEWER_TEST_MODELS to their folder"
+    fi
+    if ! "$PY" -c 'import venv, ensurepip' >/dev/null 2>&1; then
+        say "$PY has no venv/ensurepip module; install it and retry"
+        exit 1
+    fi
 fi
-apt_install "${needed[@]}"
 
 stamp=.venv/.requirements.sha256
-want_hash=$(sha256sum requirements.txt | cut -d' ' -f1)
+want_hash=$(sha256 requirements.txt)
 if [[ ! -x .venv/bin/python ]] || [[ "$(cat "$stamp" 2>/dev/null)" != "$want_hash" ]]; then
     say "creating the virtual environment in .venv"
     "$PY" -m venv .venv
@@ -92,7 +115,7 @@ fi
 if [[ "${1:-}" == "--test" ]]; then
     # test-only packages, pinned in requirements-test.txt (python-xlib: the XDND drag source)
     test_stamp=.venv/.requirements-test.sha256
-    test_hash=$(cat requirements.txt requirements-test.txt | sha256sum | cut -d' ' -f1)
+    test_hash=$(sha256 requirements.txt requirements-test.txt)
     if [[ "$(cat "$test_stamp" 2>/dev/null)" != "$test_hash" ]]; then
         say "installing the test packages (pinned in requirements-test.txt)"
         .venv/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-test.txt

@@ -14,6 +14,8 @@ NAME_WIDTH = 24      # joint-name column of the flip listing (longer names overf
 def describe(model: Model) -> str:
     flips = diagnostics.model_flips(model)
     lines = [f"model: {model.source}"]
+    if model.importer:
+        lines.append(f"importer: {model.importer}")
     lines += _joint_lines(model)
     lines += _clip_lines(model, flips)
     lines += _mesh_lines(model)

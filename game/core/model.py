@@ -172,6 +172,7 @@ class Model:
     meshes: list[Mesh]
     warnings: list[str] = field(default_factory=list)
     materials: list[Material] = field(default_factory=list)
+    importer: str = ""               # the library that read it: "libassimp 6.0.5 (cmeel-assimp wheel: ...)"
 
     def find_clip(self, key: str | int | None, source: str | None = None) -> int:
         """Index of a clip by name or index (``None``: the first); -1 if none exist.

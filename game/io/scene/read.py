@@ -74,7 +74,8 @@ def read_scene(scene, lib, source: str, path: str) -> Model:
         clips=[clips.build_clip(c, node_to_joint, warnings) for c in raw_clips],
         meshes=meshes.build_meshes(raw_meshes, tree, node_index, node_to_joint, world),
         warnings=warnings,
-        materials=[materials.safe_material(scene, k, path) for k in range(scene.mNumMaterials)])
+        materials=[materials.safe_material(scene, k, path) for k in range(scene.mNumMaterials)],
+        importer=lib.describe())
 
 
 def _marked_nodes(raw_meshes: list[dict], raw_clips: list[dict], node_index: dict,
