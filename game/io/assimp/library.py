@@ -27,9 +27,18 @@ from game.io.assimp import abi, probe
 from game.io.assimp.locate import Located, locate
 
 
+# Import properties every import gets (config.h's AI_CONFIG_* names).  6.0
+# reads the Half-Life 1 MDL axis conversion with a default of false although
+# its header documents true (assimp PR #5687): asked for explicitly, both 5.2
+# and 6.0 turn HL1 models the way assimp chose against the Half-Life editor.
+IMPORT_PROPERTIES = {
+    "TRANSFORM COORDSYSTEM FOR HS! MODELS": 1,     # AI_CONFIG_IMPORT_MDL_HL1_TRANSFORM_COORD_SYSTEM
+}
+
+
 class Library:
     """One opened libassimp: ``import_file(path_bytes, flags)`` (a pointer to
-    an ``aiScene``, NULL on failure), ``release_import(scene)``,
+    an ``aiScene``, NULL on failure; with :data:`IMPORT_PROPERTIES`), ``release_import(scene)``,
     ``error_string()``, ``structs`` (pyassimp's, Bone fixed), ``layout`` and
     ``located`` (which file)."""
 
@@ -69,11 +78,22 @@ class Library:
         return (number("aiGetVersionMajor"), number("aiGetVersionMinor"),
                 number("aiGetVersionPatch"))
 
+    def import_file(self, path: bytes, flags: int):
+        """``aiImportFileExWithProperties(path, flags, NULL, the store of
+        IMPORT_PROPERTIES)``: a pointer to the ``aiScene`` (NULL on failure)."""
+        return self._import(path, flags, None, self._properties)
+
     def _bind(self) -> None:
         scene_ptr = ctypes.POINTER(self.structs.Scene)
-        self.import_file = self.dll.aiImportFile
-        self.import_file.argtypes = (ctypes.c_char_p, ctypes.c_uint)
-        self.import_file.restype = scene_ptr
+        self._import = self.dll.aiImportFileExWithProperties
+        self._import.argtypes = (ctypes.c_char_p, ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p)
+        self._import.restype = scene_ptr
+        self.dll.aiCreatePropertyStore.restype = ctypes.c_void_p
+        self.dll.aiSetImportPropertyInteger.argtypes = (ctypes.c_void_p, ctypes.c_char_p,
+                                                        ctypes.c_int)
+        self._properties = self.dll.aiCreatePropertyStore()      # kept for the process's life
+        for name, value in IMPORT_PROPERTIES.items():
+            self.dll.aiSetImportPropertyInteger(self._properties, name.encode(), value)
         self.release_import = self.dll.aiReleaseImport
         self.release_import.argtypes = (scene_ptr,)
         self.release_import.restype = None
