@@ -122,7 +122,7 @@ def print_load(command: str, path: str, runs: int) -> int:
 def _print_block(r: dict) -> None:
     print(f"{r['library']}")
     print(f"file: {r['file']}; median of {r['runs']} fresh processes each")
-    print(f"  assimp bare aiImportFile        {r['assimp_import_ms']:8.1f} ms   (baseline)")
+    print(f"  assimp bare import (aiImport*)  {r['assimp_import_ms']:8.1f} ms   (baseline)")
     print(f"  load into ready-to-play data    {r['load_ready_ms']:8.1f} ms   (target <= 50 ms; "
           "through the warm import worker, first file it imports)")
     print(f"  the same, inside this process   {r['load_in_process_ms']:8.1f} ms   (no crash isolation)")

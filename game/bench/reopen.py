@@ -84,7 +84,7 @@ def main(argv: list[str]) -> int:
     print("command: python -m game.bench reopen " + " ".join(argv), flush=True)
     r = bench_reopen(os.path.abspath(args.file), args.runs)
     print(f"file: {r['file']}; median of {r['runs']} fresh processes each, ms")
-    print(f"  assimp bare aiImportFile               {r['assimp_import_ms']:8.1f}   (baseline)")
+    print(f"  assimp bare import (aiImport*)         {r['assimp_import_ms']:8.1f}   (baseline)")
     print(f"  load_model, cache off                  {r['no_cache_ms']:8.1f}   (import worker, ready to play)")
     print(f"  load_model, first open (cache empty)   {r['first_open_ms']:8.1f}   (import + store the entry)")
     print(f"  load_model, second open (cache warm)   {r['second_open_ms']:8.1f}   (from the cache, ready to play)")

@@ -454,7 +454,7 @@ def test_the_reopen_benchmark_runs_and_prints_its_verdict(capsys):
     assert bench_reopen.main([BVH, "--runs", "1"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("command: python -m game.bench reopen ")
-    for figure in ("assimp bare aiImportFile", "cache off", "first open (cache empty)",
+    for figure in ("assimp bare import (aiImport*)", "cache off", "first open (cache empty)",
                    "second open (cache warm)", "assimp's import:"):
         assert figure in out
 
