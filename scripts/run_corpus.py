@@ -200,18 +200,9 @@ def run_many(entries: list[dict], timeout: float = DEFAULT_TIMEOUT, jobs: int = 
 
 # -- the libraries ------------------------------------------------------------
 
-def present(choice: str) -> bool:
-    """Whether the libassimp ``choice`` names is on this machine (found, not opened)."""
-    try:
-        assimp_locate.locate(choice)
-        return True
-    except ModelError:
-        return False
-
-
 def default_choices() -> list[str]:
     """Each of :data:`CHOICES` present on this machine, in that order."""
-    return [choice for choice in CHOICES if present(choice)]
+    return [choice for choice in CHOICES if assimp_locate.present(choice)]
 
 
 def parse_choices(text: str | None) -> list[str]:

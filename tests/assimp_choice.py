@@ -9,7 +9,6 @@ import contextlib
 
 import pytest
 
-from game.core.errors import ModelError
 from game.io.assimp import locate
 from game.io.worker import process as import_worker
 
@@ -18,17 +17,9 @@ _INSTALL = {"wheel": f"pip install {locate.WHEEL_PIN} (./run.sh does)",
             "system": f"Debian/Ubuntu: apt-get install {locate.SYSTEM_PACKAGE} (./test.sh does)"}
 
 
-def present(choice: str) -> bool:
-    try:
-        locate.locate(choice)
-        return True
-    except ModelError:
-        return False
-
-
 def require(choice: str) -> None:
     """Skip the calling test unless the ``choice`` library is installed."""
-    if not present(choice):
+    if not locate.present(choice):
         pytest.skip(f"no {choice} libassimp on this machine: {_INSTALL[choice]}")
 
 

@@ -15,7 +15,6 @@ import sys
 import time
 
 from game.bench.files import ROOT
-from game.core.errors import ModelError
 from game.io.assimp import locate
 
 LIBRARIES = ("wheel", "system")
@@ -56,17 +55,6 @@ def _environment(cache: bool, library: str | None = None) -> dict:
     if library is not None:
         env[locate.ENV] = library
     return env
-
-
-def present_libraries() -> list[tuple[str, str]]:
-    """(choice, path of the file) for each libassimp installed here."""
-    found = []
-    for choice in LIBRARIES:
-        try:
-            found.append((choice, locate.locate(choice).path))
-        except ModelError:
-            continue
-    return found
 
 
 def _fresh_process_seconds(path: str, mode: str, cache: bool = False,
@@ -110,7 +98,7 @@ def print_load(command: str, path: str, runs: int) -> int:
     the one ``VIEWER_ASSIMP`` names when it is set."""
     print(f"command: {command}")
     libraries = ([locate.setting()] if locate.setting() else
-                 [choice for choice, _ in present_libraries()] or [None])
+                 [choice for choice in LIBRARIES if locate.present(choice)] or [None])
     for i, library in enumerate(libraries):
         if i:
             print()

@@ -27,8 +27,9 @@ import sys
 
 import pytest
 
-import assimp_choice
 from game.io.assimp import locate
+
+import assimp_choice
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -159,7 +160,7 @@ def test_assimp_option_parses_a_list():
     assert run_corpus.parse_choices(" wheel , wheel,,") == ["wheel"]
     path = locate.locate("wheel").path
     assert run_corpus.parse_choices(f"{path},wheel") == [path, "wheel"]
-    assert run_corpus.parse_choices(None) == [c for c in ("wheel", "system") if assimp_choice.present(c)]
+    assert run_corpus.parse_choices(None) == [c for c in ("wheel", "system") if locate.present(c)]
     assert run_corpus.default_choices() == run_corpus.parse_choices(None)
 
 

@@ -35,11 +35,12 @@ import struct
 import numpy as np
 import pytest
 
-import assimp_choice
 from game.analysis.pose_export import sample_world
 from game.core.errors import ModelError
 from game.core.model import KINDS
 from game.io.load import load_model
+
+import assimp_choice
 from model_files import require_models
 
 A, B = "system", "wheel"            # 5.2.x, 6.0.5

@@ -26,7 +26,6 @@ from game.core.errors import ModelError
 from game.io.assimp import abi, probe
 from game.io.assimp.locate import Located, locate
 
-
 # Import properties every import gets (config.h's AI_CONFIG_* names).  6.0
 # reads the Half-Life 1 MDL axis conversion with a default of false although
 # its header documents true (assimp PR #5687): asked for explicitly, both 5.2

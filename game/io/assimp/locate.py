@@ -67,6 +67,15 @@ def locate(choice: str | None = None) -> Located:
     return _locate(choice, tuple(sys.path))
 
 
+def present(choice: str) -> bool:
+    """Whether the libassimp ``choice`` names is on this machine (found, not opened)."""
+    try:
+        locate(choice)
+        return True
+    except ModelError:
+        return False
+
+
 @functools.lru_cache(maxsize=8)
 def _locate(choice: str, search_path: tuple[str, ...]) -> Located:
     if choice in ("", "auto"):

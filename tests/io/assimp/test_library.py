@@ -7,9 +7,11 @@ import sys
 
 import pytest
 
-from assimp_choice import CHOICES, require
 from game.core.errors import ModelError
-from game.io.assimp import abi, library as library_module, locate, probe
+from game.io.assimp import abi, locate, probe
+from game.io.assimp import library as library_module
+
+from assimp_choice import CHOICES, require
 
 ROOT = __file__.rsplit("/tests/", 1)[0]
 

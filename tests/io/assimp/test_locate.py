@@ -5,9 +5,10 @@ import shutil
 
 import pytest
 
-from assimp_choice import require
 from game.core.errors import ModelError
 from game.io.assimp import locate
+
+from assimp_choice import require
 
 
 def test_the_default_is_the_wheel_when_installed():
