@@ -58,8 +58,22 @@ def _clip_lines(model: Model, flips: list[diagnostics.FlipTable]) -> list[str]:
             if len(counts):
                 lines.append(f"      {kind} keys: {int(counts.sum())} in {len(counts)} tracks "
                              f"(per track {int(counts.min())}-{int(counts.max())})")
+        lines += _weight_lines(model, clip)
         lines += flip_lines(model, flips[i])
     return lines
+
+
+def _weight_lines(model: Model, clip) -> list[str]:
+    """The clip's morph weight tracks: key counts and the targets they drive."""
+    weights = clip.weights
+    counts = weights.counts()
+    if not len(counts):
+        return []
+    names = model.morph_slot_names()
+    driven = ", ".join(names[s] for s in weights.joints[:8]) + \
+        (f" and {len(counts) - 8} more" if len(counts) > 8 else "")
+    return [f"      morph weight keys: {int(counts.sum())} in {len(counts)} tracks "
+            f"(per track {int(counts.min())}-{int(counts.max())}): {driven}"]
 
 
 def flip_lines(model: Model, table: diagnostics.FlipTable) -> list[str]:
@@ -109,6 +123,10 @@ def _mesh_lines(model: Model) -> list[str]:
                          "kept and renormalised)")
         lines.append(f"  {m.name or '(unnamed)'}: {len(m.vertices)} vertices, "
                      f"{len(m.faces)} triangles{skin}, node '{m.node_name}'")
+        if m.morph_count:
+            targets = ", ".join(f"{name or t} (default {float(w):g})" for t, (name, w) in
+                                enumerate(zip(m.morph_names, m.morph_defaults)))
+            lines.append(f"    morph targets: {m.morph_count}: {targets}")
     return lines
 
 

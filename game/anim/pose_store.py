@@ -36,7 +36,11 @@ class CharacterGroup:
     ``playing`` and ``loop`` (bool; loop wraps, clamp holds the ends).
     Pose arrays: ``local_t (n, J, 3)``, ``local_q (n, J, 4)`` (w, x, y, z),
     ``local_s (n, J)``, and ``world (n, J, 4, 4)`` written only by the
-    hierarchy system.  ``placement (n, 4, 4)`` puts each character in the
+    hierarchy system.  ``weights (n, S)``: each character's morph target
+    weights, one per morph slot of the model (``Model.morph_bases``: every
+    target of every mesh, meshes in order), written by the animation system
+    (the mesh defaults where no clip animates a slot); ``fade_w`` the weights
+    shown when the clip switched.  ``placement (n, 4, 4)`` puts each character in the
     world (identity by default).  Each attribute is a view of the first
     ``count`` rows of a buffer that grows by doubling; write into it in place.
     The pose arrays are ``dtype`` (float32 in the viewer and the crowd
@@ -60,6 +64,7 @@ class CharacterGroup:
         self.dtype = np.dtype(dtype)
         self.library = library
         self.joint_count = j = model.skeleton.count
+        self.morph_count = w = model.morph_count
         self.count = 0
         self.slots: list[CharacterSlot] = []
         self._shapes = {name: (shape, dtype) for name, (shape, dtype) in self._FIELDS.items()}
@@ -67,7 +72,8 @@ class CharacterGroup:
                              "local_s": ((j,), dtype), "world": ((j, 4, 4), dtype),
                              # the pose shown when the clip switched, faded out from
                              "fade_t": ((j, 3), dtype), "fade_q": ((j, 4), dtype),
-                             "fade_s": ((j,), dtype)})
+                             "fade_s": ((j,), dtype),
+                             "weights": ((w,), dtype), "fade_w": ((w,), dtype)})
         self._buffers = {name: np.zeros((0,) + shape, dtype) for name, (shape, dtype) in self._shapes.items()}
         # per-group state of the steps, declared here (nothing else is hung on a group)
         self.clock_dt: float | None = None    # game.anim.clock.advance: the dt of the last step
@@ -103,7 +109,8 @@ class CharacterGroup:
                   "hold": np.nan}
         for name, value in values.items():
             self._buffers[name][row] = value
-        for name in ("local_t", "local_q", "local_s", "world", "fade_t", "fade_q", "fade_s"):
+        for name in ("local_t", "local_q", "local_s", "world", "fade_t", "fade_q", "fade_s",
+                     "weights", "fade_w"):
             self._buffers[name][row] = np.nan
         slot = CharacterSlot(self, row)
         self.slots.append(slot)

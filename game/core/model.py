@@ -114,6 +114,9 @@ class Clip:
     translation: TrackSet
     rotation: TrackSet
     scale: TrackSet
+    # Morph target weights: track k drives morph slot ``weights.joints[k]``
+    # (see :meth:`Model.morph_slots`), values (K, 1), linear between keys.
+    weights: TrackSet = field(default_factory=lambda: TrackSet.empty(1))
 
     def tracks(self, kind: str) -> TrackSet:
         return getattr(self, kind)
@@ -135,6 +138,13 @@ class Mesh:
     or its nearest ancestor joint; -1 if none), ``node_offset`` the node's
     rest transform relative to that joint, and ``node_matrix`` the node's
     world transform at rest.
+
+    Morph targets (blend shapes), T of them: ``morph_positions`` and
+    ``morph_normals`` (T, V, 3) float32 are deltas from ``vertices`` and
+    ``normals`` (zero where the file gives no target normals), applied
+    before skinning as ``v + sum_t w_t * delta_t`` (relative morphing, as in
+    glTF); ``morph_defaults`` (T,) the weights shown when no clip animates
+    them; ``morph_names`` (T,) their names ("" when the file has none).
     """
 
     name: str
@@ -152,6 +162,14 @@ class Mesh:
     weight_bone: np.ndarray     # int32 (W,)
     weight_value: np.ndarray    # float32 (W,)
     node_offset: np.ndarray = field(default_factory=lambda: np.eye(4))  # node relative to node_joint
+    morph_names: list[str] = field(default_factory=list)
+    morph_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3), np.float32))
+    morph_normals: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3), np.float32))
+    morph_defaults: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+
+    @property
+    def morph_count(self) -> int:
+        return len(self.morph_names)
 
 
 @dataclass
@@ -173,6 +191,26 @@ class Model:
     warnings: list[str] = field(default_factory=list)
     materials: list[Material] = field(default_factory=list)
     importer: str = ""               # the library that read it: "libassimp 6.0.5 (cmeel-assimp wheel: ...)"
+
+    def morph_bases(self) -> np.ndarray:
+        """(M + 1,) int64: mesh ``m``'s targets are morph slots
+        ``bases[m]:bases[m + 1]`` (every morph target of the model, meshes in order)."""
+        return np.concatenate([[0], np.cumsum([m.morph_count for m in self.meshes])]).astype(np.int64)
+
+    @property
+    def morph_count(self) -> int:
+        """Morph slots of the model: the targets of all its meshes."""
+        return sum(m.morph_count for m in self.meshes)
+
+    def morph_slot_names(self) -> list[str]:
+        """``mesh/target`` per morph slot (the target's index where it has no name)."""
+        return [f"{mesh.name or 'mesh' + str(m)}/{name or t}" for m, mesh in enumerate(self.meshes)
+                for t, name in enumerate(mesh.morph_names)]
+
+    def morph_defaults(self) -> np.ndarray:
+        """(S,) float64: every slot's default weight."""
+        parts = [np.asarray(m.morph_defaults, np.float64) for m in self.meshes]
+        return np.concatenate(parts) if parts else np.zeros(0)
 
     def find_clip(self, key: str | int | None, source: str | None = None) -> int:
         """Index of a clip by name or index (``None``: the first); -1 if none exist.

@@ -26,12 +26,17 @@ from game.io.sanitize.tracks import sanitize_tracks
 LATE_KEY_TOLERANCE = 1e-4  # seconds (plus 1e-6 relative) a key may lie past the duration unreported
 
 
-def sanitize_clip(source: str, clip: Clip, names: JointNames, notes: Notes) -> bool:
-    """Repair ``clip`` in place; True if anything of it changed."""
+def sanitize_clip(source: str, clip: Clip, names: JointNames, notes: Notes,
+                  slots: JointNames | None = None) -> bool:
+    """Repair ``clip`` in place; True if anything of it changed.  ``slots``
+    names the model's morph slots (its weight tracks are checked like the
+    joints' tracks: a slot outside them is dropped)."""
     label = f"clip '{clip.name}'"
     changed = _fix_rate(clip, label, notes)
     for kind in KINDS:
         changed |= sanitize_tracks(source, label, kind, clip, names, notes)
+    changed |= sanitize_tracks(source, label, "weights", clip,
+                               slots or JointNames([], "morph target"), notes)
     changed |= _fix_duration(clip, label, notes)
     return changed
 
@@ -48,7 +53,7 @@ def _fix_rate(clip: Clip, label: str, notes: Notes) -> bool:
 
 
 def _fix_duration(clip: Clip, label: str, notes: Notes) -> bool:
-    last = max(float(clip.tracks(kind).times.max(initial=0.0)) for kind in KINDS)
+    last = max(float(clip.tracks(kind).times.max(initial=0.0)) for kind in KINDS + ("weights",))
     duration = as_float(clip.duration)
     if not (np.isfinite(duration) and duration > 0):
         fixed = last if last > 0 else 0.0

@@ -32,6 +32,16 @@ Skeleton (repair, warning)
     (repaired) VQS and ``rest_nonuniform = False``, so the two agree.
     ``root_base`` with NaN/inf -> identity.
 
+Morph targets (raise ``ModelError``)
+  * A mesh's ``morph_positions`` and ``morph_normals`` must be (T, V, 3) and
+    ``morph_defaults`` (T,) for its T ``morph_names`` and V vertices.
+
+Morph targets (repair, warning)
+  * NaN/inf (or huge) deltas -> 0; NaN/inf default weights -> 0.
+  * Weight tracks are checked as the joints' tracks below (a track of a slot
+    outside the model's morph targets is dropped; bad keys dropped, keys
+    sorted, equal times collapsed).
+
 Clips (raise ``ModelError``)
   * Each TrackSet must be well formed: ``offsets`` (T + 1,) integers from 0
     to K, never decreasing; ``times`` (K,); ``values`` (K, width) with width
@@ -99,6 +109,7 @@ from __future__ import annotations
 from game.anim.clip_library import forget
 from game.core.model import Model
 from game.io.sanitize.clips import sanitize_clip
+from game.io.sanitize.morphs import repair_targets
 from game.io.sanitize.notes import JointNames, Notes
 from game.io.sanitize.skeleton import check_skeleton, repair_rest
 
@@ -114,8 +125,10 @@ def sanitize_model(model: Model) -> Model:
     changed = check_skeleton(model.source, skeleton)
     names = JointNames(skeleton.names)
     changed |= repair_rest(skeleton, names, notes)
+    changed |= repair_targets(model, notes)
+    slots = JointNames(model.morph_slot_names(), "morph target")
     for clip in model.clips:
-        changed |= sanitize_clip(model.source, clip, names, notes)
+        changed |= sanitize_clip(model.source, clip, names, notes, slots)
     if changed:
         forget(model)          # packed from the old arrays: rebuilt on next use
     return model

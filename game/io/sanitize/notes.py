@@ -34,8 +34,9 @@ def plural(n: int, word: str) -> str:
 class JointNames:
     """Joint labels for warnings: ``'name'``, with `` #index`` where the name is not unique."""
 
-    def __init__(self, names):
+    def __init__(self, names, noun: str = "joint"):
         self.names = list(names)
+        self.noun = noun                 # what the names are of, in warnings
         counts = Counter(self.names)
         self.repeats = [(name, n) for name, n in counts.items() if n > 1]   # first-seen order
         self.repeated = {name for name, _ in self.repeats}
@@ -61,7 +62,7 @@ def joint_list(names: JointNames, joints, counts=None) -> str:
     text = ", ".join(shown)
     if len(joints) > NAMES_SHOWN:
         text += f" and {len(joints) - NAMES_SHOWN} more"
-    return ("joint " if len(joints) == 1 else "joints ") + text
+    return (f"{names.noun} " if len(joints) == 1 else f"{names.noun}s ") + text
 
 
 def key_note(notes: Notes, where: str, names: JointNames, joints: np.ndarray,

@@ -1,4 +1,5 @@
-"""Sanitising one packed TrackSet of a clip (one kind: translation, rotation or scale).
+"""Sanitising one packed TrackSet of a clip (one kind: translation, rotation,
+scale, or the morph target weights, whose "joints" are morph slots).
 
 Raise ``ModelError`` unless the TrackSet is well formed: ``offsets`` (T + 1,)
 integers from 0 to K, never decreasing; ``times`` (K,); ``values`` (K, width)
@@ -34,7 +35,7 @@ from game.core.model import Clip, TrackSet, key_ranges
 from game.io.sanitize.notes import NAMES_SHOWN, JointNames, Notes, joint_list, key_note, plural
 from game.io.sanitize.numeric import HUGE, UNIT_EXACT, UNIT_WARN, ZERO_QUAT, nonfinite_rows, unit
 
-WIDTHS = {"translation": 3, "rotation": 4, "scale": 1}
+WIDTHS = {"translation": 3, "rotation": 4, "scale": 1, "weights": 1}
 
 
 def sanitize_tracks(source: str, label: str, kind: str, clip: Clip, names: JointNames,

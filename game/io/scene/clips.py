@@ -13,6 +13,7 @@ import numpy as np
 
 from game.core.model import DEFAULT_TICKS_PER_SECOND, Clip, TrackSet
 from game.io.assimp import abi
+from game.io.scene import morphs
 
 
 def read_animation(anim, lib, index: int, node_index: dict, warnings: list[str]) -> dict:
@@ -39,12 +40,13 @@ def read_animation(anim, lib, index: int, node_index: dict, warnings: list[str])
             (ch.mScalingKeys, ch.mNumScalingKeys, layout.vector_key_stride),
         )
     return {"name": name, "duration_ticks": float(anim.mDuration), "tps": tps,
-            "defaulted": defaulted, "channels": channels}
+            "defaulted": defaulted, "channels": channels, "morphs": morphs.read_channels(anim)}
 
 
-def build_clip(raw: dict, node_to_joint: dict, warnings: list[str]) -> Clip:
+def build_clip(raw: dict, node_to_joint: dict, meshes: list, warnings: list[str]) -> Clip:
     """The Clip of :func:`read_animation`'s ``raw``, its keys copied (the scene
-    must still be alive); duration in seconds."""
+    must still be alive); duration in seconds; morph weights for ``meshes``
+    (the model's, built)."""
     tps = raw["tps"]
     label = f"clip '{raw['name']}'"
     by_joint = {node_to_joint[node]: keys for node, keys in raw["channels"].items()}
@@ -52,7 +54,8 @@ def build_clip(raw: dict, node_to_joint: dict, warnings: list[str]) -> Clip:
     sets[2] = _uniform_scale(sets[2], label, warnings)
     return Clip(name=raw["name"], duration=raw["duration_ticks"] / tps, ticks_per_second=tps,
                 ticks_per_second_defaulted=raw["defaulted"],
-                translation=sets[0], rotation=sets[1], scale=sets[2])
+                translation=sets[0], rotation=sets[1], scale=sets[2],
+                weights=morphs.build_weights(raw["morphs"], meshes, tps, label, warnings))
 
 
 def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float) -> TrackSet:

@@ -12,6 +12,7 @@ import numpy as np
 
 from game.core.model import Mesh
 from game.io.assimp import abi
+from game.io.scene import morphs
 from game.io.scene.nodes import Nodes
 
 TRIANGLES = 0x4                   # aiPrimitiveType_TRIANGLE
@@ -27,11 +28,14 @@ def read_mesh(mesh, lib) -> dict:
         bones.append((abi.ai_string(bone.mName), abi.matrix4(bone.mOffsetMatrix),
                       weights[:, 0], weights[:, 1].view(np.float32)))
     uv = mesh.mTextureCoords[0]
+    vertices = abi.float_array(mesh.mVertices, nv, 3)
+    normals = abi.float_array(mesh.mNormals, nv, 3) if mesh.mNormals else np.zeros((nv, 3), np.float32)
     return {
         "name": abi.ai_string(mesh.mName),
         "triangles": (mesh.mPrimitiveTypes & 0xF) == TRIANGLES,
-        "vertices": abi.float_array(mesh.mVertices, nv, 3),
-        "normals": abi.float_array(mesh.mNormals, nv, 3) if mesh.mNormals else np.zeros((nv, 3), np.float32),
+        "vertices": vertices,
+        "normals": normals,
+        "targets": morphs.read_targets(mesh, vertices, normals, bool(mesh.mNormals)),
         "uvs": abi.float_array(uv, nv, 3)[:, :2] if uv else None,
         "faces": _read_faces(mesh.mFaces, mesh.mNumFaces) if (mesh.mPrimitiveTypes & 0xF) == TRIANGLES else np.zeros((0, 3), np.uint32),
         "material": int(mesh.mMaterialIndex),
@@ -75,9 +79,10 @@ def _inside_one_mapping(low: int, high: int) -> bool:
 
 
 def build_meshes(raw_meshes, nodes: Nodes, node_index: dict, node_to_joint: dict,
-                 world: np.ndarray) -> list[Mesh]:
+                 world: np.ndarray, warnings: list[str]) -> list[Mesh]:
     """The Mesh of every triangle mesh of :func:`read_mesh` that has faces,
-    placed at its (first) node; bones naming no node are left out."""
+    placed at its (first) node, with its morph targets; bones naming no node
+    are left out."""
     owner = {}
     for n, mesh_ids in enumerate(nodes.meshes):
         for m in mesh_ids:
@@ -91,6 +96,10 @@ def build_meshes(raw_meshes, nodes: Nodes, node_index: dict, node_to_joint: dict
         bones = [b for b in raw["bones"] if b[0] in node_index]
         bone_joints = np.array([node_to_joint[node_index[b[0]]] for b in bones], dtype=np.int32)
         counts = [len(b[2]) for b in bones]
+        targets = raw["targets"]
+        for t, count in targets["skipped"]:
+            warnings.append(f"mesh '{raw['name']}': morph target {t} has {count} vertices, the "
+                            f"mesh {len(raw['vertices'])}; left at zero")
         out.append(Mesh(
             name=raw["name"], vertices=raw["vertices"], normals=raw["normals"], uvs=raw["uvs"],
             faces=raw["faces"], material_index=raw["material"], node_name=nodes.names[node],
@@ -99,7 +108,9 @@ def build_meshes(raw_meshes, nodes: Nodes, node_index: dict, node_to_joint: dict
             offsets=np.array([b[1] for b in bones]).reshape(-1, 4, 4),
             weight_vertex=np.concatenate([b[2] for b in bones]) if bones else np.zeros(0, np.uint32),
             weight_bone=np.repeat(np.arange(len(bones), dtype=np.int32), counts),
-            weight_value=np.concatenate([b[3] for b in bones]) if bones else np.zeros(0, np.float32)))
+            weight_value=np.concatenate([b[3] for b in bones]) if bones else np.zeros(0, np.float32),
+            morph_names=targets["names"], morph_positions=targets["positions"],
+            morph_normals=targets["normals"], morph_defaults=targets["defaults"]))
     return out
 
 

@@ -69,10 +69,11 @@ def read_scene(scene, lib, source: str, path: str) -> Model:
     joint_nodes = nodes.select_joints(tree, marked)
     world = nodes.world_matrices(tree)                 # every node's rest world transform, once
     bones, node_to_joint = skeleton.build_skeleton(tree, joint_nodes, world, warnings)
+    built = meshes.build_meshes(raw_meshes, tree, node_index, node_to_joint, world, warnings)
     return Model(
         source=source, skeleton=bones,
-        clips=[clips.build_clip(c, node_to_joint, warnings) for c in raw_clips],
-        meshes=meshes.build_meshes(raw_meshes, tree, node_index, node_to_joint, world),
+        clips=[clips.build_clip(c, node_to_joint, built, warnings) for c in raw_clips],
+        meshes=built,
         warnings=warnings,
         materials=[materials.safe_material(scene, k, path) for k in range(scene.mNumMaterials)],
         importer=lib.describe())
