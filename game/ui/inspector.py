@@ -8,6 +8,10 @@ Euler angles are **Blender's 'XYZ' order** (``R = Rz(z) @ Ry(y) @ Rx(x)``;
 from :mod:`game.core.euler`.  The visible joint tree and the helpers folded
 into a joint are :mod:`game.core.topology`'s.
 
+Morph target weights (:func:`morph_lines`) are listed, one bar per target,
+for the meshes the selected joint deforms, or for every morphed mesh of a
+model without joints.
+
 Hidden helper joints (assimp's FBX pivot nodes) are never selected: the
 panel shows a visible joint with its visible parent and children, its
 local transform *relative to its visible parent* (its own local composed
@@ -193,6 +197,59 @@ def inspect(model: Model, joint: int, local, world: np.ndarray, clip: int,
                       wt, wq, float(ws), bool(nonuniform))
 
 
+# --- morph target weights -----------------------------------------------------------------------
+
+BAR_CELLS = 12          # characters of a weight bar (weight 1 fills them)
+MORPHS_SHOWN = 12       # target rows at most; beyond, the largest weights are shown
+_EIGHTHS = " ▏▎▍▌▋▊▉"
+
+
+def morphed_meshes(model: Model, joint: int) -> list[int]:
+    """Indices of the meshes with morph targets that ``joint`` deforms (a
+    bone of theirs, or the joint their node moves with, the hidden helpers
+    folded into it included); every mesh with targets when ``joint`` is -1."""
+    meshes = [m for m, mesh in enumerate(model.meshes) if mesh.morph_count]
+    if joint < 0:
+        return meshes
+    chain = set(topology.folded_joints(model.skeleton.parents, model.skeleton.hidden, joint))
+    return [m for m in meshes if chain & ({int(model.meshes[m].node_joint)} |
+                                          set(model.meshes[m].bone_joints.tolist()))]
+
+
+def weight_bar(weight: float, cells: int = BAR_CELLS) -> str:
+    """``|weight|`` (clamped to [0, 1]) as ``cells`` characters of block
+    eighths, padded with spaces; NaN is an empty bar."""
+    w = float(weight)
+    eighths = 0 if not np.isfinite(w) else int(round(min(abs(w), 1.0) * cells * 8))
+    full, part = divmod(eighths, 8)
+    return ("█" * full + (_EIGHTHS[part] if part else "")).ljust(cells)
+
+
+def morph_lines(model: Model, weights: np.ndarray, joint: int = -1) -> list[str]:
+    """The panel's morph section: per mesh of :func:`morphed_meshes` a title
+    line, then one line per target, ``name  bar  weight`` (``weights``: one
+    character's (S,) row, slots as :meth:`Model.morph_bases`).  With more
+    than :data:`MORPHS_SHOWN` targets the largest weights are listed and the
+    rest counted.  No lines when no mesh qualifies."""
+    meshes = morphed_meshes(model, joint)
+    bases = model.morph_bases()
+    lines = []
+    for m in meshes:
+        mesh = model.meshes[m]
+        row = np.asarray(weights, np.float64)[bases[m]:bases[m + 1]]
+        shown = np.arange(mesh.morph_count)
+        if len(shown) > MORPHS_SHOWN:
+            shown = np.sort(np.argsort(-np.abs(np.nan_to_num(row)), kind="stable")[:MORPHS_SHOWN])
+        lines.append(_cut(f"morphs    {mesh.name or f'mesh {m}'}: {mesh.morph_count} targets"))
+        for t in shown:
+            name = mesh.morph_names[t] or f"target {t}"
+            name = name if len(name) <= 16 else name[:15] + "~"
+            lines.append(f"  {name:<16} {weight_bar(row[t])} {_number(row[t], '>7.3f')}")
+        if len(shown) < mesh.morph_count:
+            lines.append(f"  ... and {mesh.morph_count - len(shown)} more (the largest shown)")
+    return lines
+
+
 def inspect_character(group, row: int, joint: int, tree: VisibleTree | None = None) -> Inspection:
     """:func:`inspect` of ``joint`` of character ``row`` of a
     :class:`game.anim.pose_store.CharacterGroup` (after animation and hierarchy
@@ -200,3 +257,14 @@ def inspect_character(group, row: int, joint: int, tree: VisibleTree | None = No
     model = group.model
     local = folded_local(model.skeleton, group.local_t[row], group.local_q[row], group.local_s[row], joint)
     return inspect(model, joint, local, group.world[row, joint], int(group.clip[row]), tree)
+
+
+def character_panel(group, row: int, joint: int, tree: VisibleTree | None = None) -> list[str]:
+    """The inspector's lines for character ``row`` of a group: the joint's
+    (:func:`inspect_character`; a title line when ``joint`` is -1, a model
+    without joints), then its morph weights (:func:`morph_lines`)."""
+    lines = inspect_character(group, row, joint, tree).panel_lines() if joint >= 0 else \
+        [_cut(f"{group.model.source}  (no joints)")]
+    if group.morph_count:
+        lines += morph_lines(group.model, group.weights[row], joint)
+    return lines

@@ -330,12 +330,13 @@ class ViewerUi:
         and at once when the joint or clip changes)."""
         self._frames += 1
         group, joint = self.group(), self.selected_joint()
-        if group is None or joint < 0 or self.data is None:
+        if group is None or self.data is None or group.count == 0 or \
+                (joint < 0 and not group.morph_count):
             return []
         lines, key, frame = self._panel
         current = (joint, int(group.clip[0]))
         if key != current or self._frames - frame >= PANEL_EVERY_FRAMES:
-            lines = inspector.inspect_character(group, 0, joint, self.data.tree).panel_lines()
+            lines = inspector.character_panel(group, 0, joint, self.data.tree)
             self._panel = (lines, current, self._frames)
         return lines
 
