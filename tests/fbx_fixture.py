@@ -502,3 +502,281 @@ def reference_poses(scene: Scene, times, rotation: str = "euler") -> tuple[np.nd
             pos[i, j] = w[name][:3, 3]
             lin[i, j] = w[name][:3, :3]
     return pos, lin
+
+
+# ----------------------------------------------------------------------------
+# blend shapes (morph targets)
+#
+# :func:`write_blendshape_fbx` writes a small mesh with blend shapes the way
+# Blender's FBX exporter writes shape keys: the mesh's Geometry ("Mesh") has a
+# "BlendShape" Deformer; each shape key is one "BlendShapeChannel" sub-deformer
+# (its DeformPercent, 0..100, is the key's value) holding one "Shape" Geometry
+# whose ``Vertices`` are position OFFSETS of the control points listed in
+# ``Indexes`` (and ``Normals`` offsets of their normals: Blender writes zeros);
+# the animation is an AnimationCurveNode "DeformPercent" on the channel with
+# one curve "d|DeformPercent" (values in percent).  Optionally (``skin``) a
+# LimbNode skins every control point with weight 1.
+#
+# The default scene (:data:`DEFAULT_MORPH_SCENE`): two unit quads side by
+# side in the xy plane sharing an edge (control points 1 and 4 belong to both
+# polygons, so each is two of FBX's per-polygon-vertex output vertices),
+# every normal +z, and two channels:
+#
+#   Smile  moves points 1 and 4; normal offsets that turn +z into the unit
+#          normal (0, 0.6, 0.8); DeformPercent 0; keys 0 % at 0 s, 100 % at
+#          0.5 s, 37.5 % at 1 s, 0 % at 1.5 s
+#   Raise  moves points 2, 5 and 3; zero normal offsets (as Blender writes);
+#          DeformPercent 25 (a static value); keys 0 % at 0.25 s, 80 % at 1.25 s
+#
+# The two channels' keys fall at different times.
+
+
+@dataclass
+class BlendShape:
+    """One BlendShapeChannel with one Shape: ``deltas[i]`` (and ``normals[i]``)
+    offset control point ``indices[i]``; ``normals=None`` writes no Normals
+    element.  ``percent`` is the channel's DeformPercent (0..100) and
+    ``keys`` its animation, ``(seconds, percent)`` pairs, linear."""
+
+    name: str
+    indices: list
+    deltas: list
+    normals: list | None = None
+    percent: float = 0.0
+    keys: list = field(default_factory=list)
+
+
+@dataclass
+class MorphScene:
+    """A mesh Model with blend shapes: control ``points``, ``polygons`` (lists
+    of control point indices), one ``normal`` for every polygon vertex (a
+    flat mesh), the ``shapes``; the mesh node's Lcl Translation; with
+    ``skin`` a LimbNode ``Bone`` (at the origin) skinning every point with
+    weight 1."""
+
+    mesh: str = "Face"
+    points: list = field(default_factory=list)
+    polygons: list = field(default_factory=list)
+    normal: tuple = (0.0, 0.0, 1.0)
+    shapes: list = field(default_factory=list)
+    translation: tuple = ZERO
+    skin: bool = False
+    local_start: float = 0.0
+    local_stop: float = 2.0
+    time_mode: int = 6                # 30 fps
+    stack_name: str = "Take 001"
+
+    def shape(self, name: str) -> BlendShape:
+        for s in self.shapes:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+    def polygon_vertices(self) -> list[int]:
+        """The control point of every polygon vertex, in file order."""
+        return [p for polygon in self.polygons for p in polygon]
+
+    def point_deltas(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position and normal offsets per shape and control point, (S, P, 3)
+        each (zero where a shape does not move a point or has no normals)."""
+        positions = np.zeros((len(self.shapes), len(self.points), 3))
+        normals = np.zeros_like(positions)
+        for s, shape in enumerate(self.shapes):
+            positions[s, shape.indices] = shape.deltas
+            if shape.normals is not None:
+                normals[s, shape.indices] = shape.normals
+        return positions, normals
+
+
+DEFAULT_MORPH_SCENE = MorphScene(
+    points=[(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (2.0, 0.0, 0.0),
+            (0.0, 1.0, 0.0), (1.0, 1.0, 0.0), (2.0, 1.0, 0.0)],
+    polygons=[[0, 1, 4, 3], [1, 2, 5, 4]],
+    shapes=[
+        BlendShape("Smile", [1, 4], [(0.0, 0.5, 0.25), (0.125, -0.5, 0.0)],
+                   normals=[(0.0, 0.6, -0.2), (0.0, 0.6, -0.2)], percent=0.0,
+                   keys=[(0.0, 0.0), (0.5, 100.0), (1.0, 37.5), (1.5, 0.0)]),
+        BlendShape("Raise", [2, 5, 3], [(0.0, 0.0, 1.0), (0.0, 0.0, 1.0), (0.0, 0.0, -0.5)],
+                   normals=[ZERO, ZERO, ZERO], percent=25.0,
+                   keys=[(0.25, 0.0), (1.25, 80.0)]),
+    ])
+
+
+def default_morph_scene() -> MorphScene:
+    """A fresh copy of :data:`DEFAULT_MORPH_SCENE` (safe to modify)."""
+    return copy.deepcopy(DEFAULT_MORPH_SCENE)
+
+
+def _array(name: str, values, indent: str = "\t\t") -> str:
+    values = list(values)
+    text = ",".join(v if isinstance(v, str) else _num(v) if isinstance(v, float) else str(v)
+                    for v in values)
+    return f'{indent}{name}: *{len(values)} {{\n{indent}\ta: {text}\n{indent}}}\n'
+
+
+def _flat(vectors) -> list[float]:
+    return [float(x) for v in vectors for x in v]
+
+
+def write_blendshape_fbx(path, scene: MorphScene | None = None) -> MorphScene:
+    """Write ``scene`` (default :data:`DEFAULT_MORPH_SCENE`) as ASCII FBX 7.4
+    to ``path`` and return the scene written."""
+    scene = scene or default_morph_scene()
+    ids = iter(range(2_000_000, 9_000_000, 7))
+    model, geometry, blend = next(ids), next(ids), next(ids)
+    stack_id, layer_id = next(ids), next(ids)
+    objects: list[str] = []
+    connections: list[str] = []
+    counts = {"Model": 1, "Geometry": 1 + len(scene.shapes), "Deformer": 1 + len(scene.shapes),
+              "AnimationCurveNode": 0, "AnimationCurve": 0, "NodeAttribute": 0}
+
+    polygon_index = [p if i < len(poly) - 1 else -p - 1 for poly in scene.polygons
+                     for i, p in enumerate(poly)]
+    normals = [scene.normal] * len(polygon_index)
+    objects.append(
+        f'\tGeometry: {geometry}, "Geometry::{scene.mesh}", "Mesh" {{\n'
+        + _array("Vertices", _flat(scene.points))
+        + _array("PolygonVertexIndex", polygon_index)
+        + '\t\tGeometryVersion: 124\n'
+        '\t\tLayerElementNormal: 0 {\n'
+        '\t\t\tVersion: 102\n'
+        '\t\t\tName: ""\n'
+        '\t\t\tMappingInformationType: "ByPolygonVertex"\n'
+        '\t\t\tReferenceInformationType: "Direct"\n'
+        + _array("Normals", _flat(normals), "\t\t\t")
+        + '\t\t}\n'
+        '\t\tLayer: 0 {\n'
+        '\t\t\tVersion: 100\n'
+        '\t\t\tLayerElement:  {\n'
+        '\t\t\t\tType: "LayerElementNormal"\n'
+        '\t\t\t\tTypedIndex: 0\n'
+        '\t\t\t}\n'
+        '\t\t}\n'
+        '\t}\n')
+    objects.append(
+        f'\tModel: {model}, "Model::{scene.mesh}", "Mesh" {{\n'
+        f'\t\tVersion: 232\n'
+        f'\t\tProperties70:  {{\n'
+        f'\t\t\tP: "Lcl Translation", "Lcl Translation", "", "A",{_vec(scene.translation)}\n'
+        f'\t\t}}\n'
+        f'\t\tShading: T\n'
+        f'\t\tCulling: "CullingOff"\n'
+        f'\t}}\n')
+    connections.append(f'\t;Model::{scene.mesh}, Model::RootNode\n\tC: "OO",{model},0\n')
+    connections.append(f'\t;Geometry::{scene.mesh}, Model::{scene.mesh}\n\tC: "OO",{geometry},{model}\n')
+    objects.append(f'\tDeformer: {blend}, "Deformer::{scene.mesh}", "BlendShape" {{\n'
+                   f'\t\tVersion: 100\n\t}}\n')
+    connections.append(f'\t;Deformer::{scene.mesh}, Geometry::{scene.mesh}\n'
+                       f'\tC: "OO",{blend},{geometry}\n')
+
+    channel_ids = []
+    for shape in scene.shapes:
+        shape_id, channel = next(ids), next(ids)
+        channel_ids.append(channel)
+        body = _array("Indexes", [int(i) for i in shape.indices]) + _array("Vertices", _flat(shape.deltas))
+        if shape.normals is not None:
+            body += _array("Normals", _flat(shape.normals))
+        objects.append(f'\tGeometry: {shape_id}, "Geometry::{shape.name}", "Shape" {{\n'
+                       f'\t\tVersion: 100\n{body}\t}}\n')
+        objects.append(f'\tDeformer: {channel}, "SubDeformer::{shape.name}", "BlendShapeChannel" {{\n'
+                       f'\t\tVersion: 100\n'
+                       f'\t\tDeformPercent: {_num(shape.percent)}\n'
+                       + _array("FullWeights", [100.0])
+                       + '\t}\n')
+        connections.append(f'\t;SubDeformer::{shape.name}, Deformer::{scene.mesh}\n'
+                           f'\tC: "OO",{channel},{blend}\n')
+        connections.append(f'\t;Geometry::{shape.name}, SubDeformer::{shape.name}\n'
+                           f'\tC: "OO",{shape_id},{channel}\n')
+
+    if scene.skin:
+        bone, attribute, skin, cluster = next(ids), next(ids), next(ids), next(ids)
+        counts["Model"] += 1
+        counts["NodeAttribute"] += 1
+        counts["Deformer"] += 2
+        identity = _flat(np.eye(4))
+        objects.append(
+            f'\tNodeAttribute: {attribute}, "NodeAttribute::Bone", "LimbNode" {{\n'
+            f'\t\tTypeFlags: "Skeleton"\n\t}}\n')
+        objects.append(
+            f'\tModel: {bone}, "Model::Bone", "LimbNode" {{\n'
+            f'\t\tVersion: 232\n'
+            f'\t\tProperties70:  {{\n'
+            f'\t\t\tP: "Lcl Translation", "Lcl Translation", "", "A",0.0,0.0,0.0\n'
+            f'\t\t}}\n'
+            f'\t\tShading: Y\n'
+            f'\t\tCulling: "CullingOff"\n'
+            f'\t}}\n')
+        objects.append(f'\tDeformer: {skin}, "Deformer::Skin", "Skin" {{\n'
+                       f'\t\tVersion: 101\n\t\tLink_DeformAcuracy: 50\n\t}}\n')
+        objects.append(
+            f'\tDeformer: {cluster}, "SubDeformer::Bone", "Cluster" {{\n'
+            f'\t\tVersion: 100\n'
+            f'\t\tUserData: "", ""\n'
+            + _array("Indexes", list(range(len(scene.points))))
+            + _array("Weights", [1.0] * len(scene.points))
+            + _array("Transform", identity)
+            + _array("TransformLink", identity)
+            + '\t}\n')
+        connections.append(f'\t;Model::Bone, Model::RootNode\n\tC: "OO",{bone},0\n')
+        connections.append(f'\t;NodeAttribute::Bone, Model::Bone\n\tC: "OO",{attribute},{bone}\n')
+        connections.append(f'\t;Deformer::Skin, Geometry::{scene.mesh}\n\tC: "OO",{skin},{geometry}\n')
+        connections.append(f'\t;SubDeformer::Bone, Deformer::Skin\n\tC: "OO",{cluster},{skin}\n')
+        connections.append(f'\t;Model::Bone, SubDeformer::Bone\n\tC: "OO",{bone},{cluster}\n')
+
+    objects.append(
+        f'\tAnimationStack: {stack_id}, "AnimStack::{scene.stack_name}", "" {{\n'
+        f'\t\tProperties70:  {{\n'
+        f'\t\t\tP: "LocalStart", "KTime", "Time", "",{_ticks(scene.local_start)}\n'
+        f'\t\t\tP: "LocalStop", "KTime", "Time", "",{_ticks(scene.local_stop)}\n'
+        f'\t\t\tP: "ReferenceStart", "KTime", "Time", "",{_ticks(scene.local_start)}\n'
+        f'\t\t\tP: "ReferenceStop", "KTime", "Time", "",{_ticks(scene.local_stop)}\n'
+        f'\t\t}}\n'
+        f'\t}}\n')
+    objects.append(f'\tAnimationLayer: {layer_id}, "AnimLayer::BaseLayer", "" {{\n\t}}\n')
+    connections.append(f'\t;AnimLayer::BaseLayer, AnimStack::{scene.stack_name}\n'
+                       f'\tC: "OO",{layer_id},{stack_id}\n')
+    for shape, channel in zip(scene.shapes, channel_ids):
+        if not shape.keys:
+            continue
+        node, curve = next(ids), next(ids)
+        counts["AnimationCurveNode"] += 1
+        counts["AnimationCurve"] += 1
+        objects.append(
+            f'\tAnimationCurveNode: {node}, "AnimCurveNode::DeformPercent", "" {{\n'
+            f'\t\tProperties70:  {{\n'
+            f'\t\t\tP: "d|DeformPercent", "Number", "", "A",{_num(shape.percent)}\n'
+            f'\t\t}}\n'
+            f'\t}}\n')
+        k = len(shape.keys)
+        objects.append(
+            f'\tAnimationCurve: {curve}, "AnimCurve::", "" {{\n'
+            f'\t\tDefault: {_num(shape.percent)}\n'
+            f'\t\tKeyVer: 4009\n'
+            + _array("KeyTime", [_ticks(t) for t, _ in shape.keys])
+            + _array("KeyValueFloat", [float(v) for _, v in shape.keys])
+            + _array("KeyAttrFlags", [KEY_LINEAR])
+            + _array("KeyAttrDataFloat", [0, 0, 0, 0])
+            + _array("KeyAttrRefCount", [k])
+            + '\t}\n')
+        connections.append(f'\t;AnimCurveNode::DeformPercent, AnimLayer::BaseLayer\n'
+                           f'\tC: "OO",{node},{layer_id}\n')
+        connections.append(f'\t;AnimCurveNode::DeformPercent, SubDeformer::{shape.name}\n'
+                           f'\tC: "OP",{node},{channel}, "DeformPercent"\n')
+        connections.append(f'\t;AnimCurve::, AnimCurveNode::DeformPercent\n'
+                           f'\tC: "OP",{curve},{node}, "d|DeformPercent"\n')
+
+    preamble = _HEADER.split("Definitions:")[0].replace(
+        "hand-made test scene with pivots", "hand-made test scene with blend shapes")
+    text = preamble.format(time_mode=scene.time_mode, span_start=_ticks(scene.local_start),
+                           span_stop=_ticks(scene.local_stop), stack=scene.stack_name)
+    counts = {"GlobalSettings": 1, "AnimationStack": 1, "AnimationLayer": 1,
+              **{kind: n for kind, n in counts.items() if n}}
+    text += (f"Definitions:  {{\n\tVersion: 100\n\tCount: {sum(counts.values())}\n"
+             + "".join(f'\tObjectType: "{kind}" {{\n\t\tCount: {n}\n\t}}\n' for kind, n in counts.items())
+             + "}\n\n")
+    text += "Objects:  {\n" + "".join(objects) + "}\n\n"
+    text += "; Object connections\n;" + "-" * 66 + "\n\n"
+    text += "Connections:  {\n" + "".join(connections) + "}\n"
+    with open(path, "w", encoding="ascii") as handle:
+        handle.write(text)
+    return scene

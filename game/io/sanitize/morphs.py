@@ -31,14 +31,15 @@ def repair_targets(model: Model, notes: Notes) -> bool:
             if array.shape != (count, vertices, 3):
                 raise ModelError(model.source, f"{label}: {name} must be ({count}, {vertices}, 3) "
                                                f"for its {count} targets, got {array.shape}")
-            bad = ~np.isfinite(array) | (np.abs(array) > HUGE)
+            wide = array.astype(np.float64, copy=False)
+            bad = (~np.isfinite(wide) | (np.abs(wide) > HUGE)).any(axis=-1, keepdims=True)
             if array.dtype != np.float32 or bad.any():
                 fixed = np.where(bad, 0.0, array).astype(np.float32)
                 setattr(mesh, name, fixed)
                 changed = True
                 if bad.any():
                     what = "position" if name == "morph_positions" else "normal"
-                    notes.add(f"{label}: {int(bad.any(axis=2).sum())} morph {what} deltas with "
+                    notes.add(f"{label}: {int(bad.sum())} morph {what} deltas with "
                               "NaN/inf or huge values set to 0")
         defaults = np.asarray(mesh.morph_defaults)
         if defaults.shape != (count,):

@@ -137,8 +137,10 @@ class _TrackRepair:
         if outside.any():
             shown = ", ".join(f"#{int(j)}" for j in joints[outside][:NAMES_SHOWN])
             more = " and more" if outside.sum() > NAMES_SHOWN else ""
-            self.notes.add(f"{self.where}: dropped {plural(int(outside.sum()), 'track')} of joint "
-                           f"index {shown}{more} (the skeleton has {len(names)} joints)")
+            noun = names.noun
+            whole = "skeleton" if noun == "joint" else "model"
+            self.notes.add(f"{self.where}: dropped {plural(int(outside.sum()), 'track')} of {noun} "
+                           f"index {shown}{more} (the {whole} has {plural(len(names), noun)})")
         if repeated.any():
             self.notes.add(f"{self.where}: dropped {plural(int(repeated.sum()), 'second track')} of "
                            f"{joint_list(names, np.unique(joints[repeated]))} (the first track is used)")
@@ -244,7 +246,8 @@ class _TrackRepair:
         if emptied.any():
             self.notes.add(f"{self.where}: removed {plural(int(emptied.sum()), 'track')} of "
                            f"{joint_list(self.names, self.joints[emptied])} (no usable keys left); "
-                           "the joint keeps its rest value")
+                           + ("the joint keeps its rest value" if self.names.noun == "joint"
+                              else f"the {self.names.noun} keeps its default weight"))
         self.live &= self.counts > 0
         if not self.live.all():
             self.changed = True

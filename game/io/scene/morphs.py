@@ -71,6 +71,32 @@ def _array(pointer, count: int, dtype) -> np.ndarray:
     return np.frombuffer((ctypes.c_char * size).from_address(address), dtype=dtype).copy()
 
 
+def _morphed_meshes(meshes: list[Mesh], channel: str) -> list[int]:
+    """The meshes with targets a morph channel drives: those of its node
+    (glTF), or of node ``N`` for assimp's FBX name ``N*<geometry index>``
+    (every mesh of that node: the geometry's material parts share its shapes)."""
+    found = [m for m, mesh in enumerate(meshes) if mesh.node_name == channel and mesh.morph_count]
+    head, star, index = channel.rpartition("*")
+    if not found and star and index.isdigit():
+        found = [m for m, mesh in enumerate(meshes) if mesh.node_name == head and mesh.morph_count]
+    return found
+
+
+def fbx_defaults(meshes: list[Mesh], path: str, warnings: list[str]) -> None:
+    """assimp (5.2 and 6.0) gives every FBX blend shape a default weight of
+    1 (it reads DeformPercent only for channels with in-between shapes), so
+    an FBX face would show every shape fully applied at rest: when all of a
+    mesh's defaults are exactly 1, they become 0 (what Blender and Maya
+    files nearly always hold), with a warning."""
+    if not path.lower().endswith(".fbx"):
+        return
+    for mesh in meshes:
+        if mesh.morph_count and np.all(mesh.morph_defaults == 1.0):
+            mesh.morph_defaults = np.zeros(mesh.morph_count, np.float32)
+            warnings.append(f"mesh '{mesh.name}': assimp gives its {mesh.morph_count} FBX blend "
+                            "shapes the default weight 1 (it does not read DeformPercent); 0 used")
+
+
 def build_weights(channels: list, meshes: list[Mesh], tps: float, label: str,
                   warnings: list[str]) -> TrackSet:
     """The weight tracks of a clip: one track per morph slot a channel drives
@@ -80,7 +106,7 @@ def build_weights(channels: list, meshes: list[Mesh], tps: float, label: str,
     bases = np.concatenate([[0], np.cumsum([m.morph_count for m in meshes])])
     tracks: dict[int, tuple[list, list]] = {}
     for node, times, indices, weights in channels:
-        targets = [m for m, mesh in enumerate(meshes) if mesh.node_name == node and mesh.morph_count]
+        targets = _morphed_meshes(meshes, node)
         if not targets:
             warnings.append(f"{label}: morph channel names '{node}', which holds no mesh with "
                             "morph targets; ignored")

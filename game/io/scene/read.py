@@ -23,7 +23,7 @@ from game.core.errors import ModelError
 from game.core.model import Model
 from game.io.assimp.abi import IMPORT_FLAGS
 from game.io.assimp.library import library
-from game.io.scene import clips, materials, meshes, nodes, skeleton
+from game.io.scene import clips, materials, meshes, morphs, nodes, skeleton
 
 
 def check_readable(path: str) -> None:
@@ -70,6 +70,7 @@ def read_scene(scene, lib, source: str, path: str) -> Model:
     world = nodes.world_matrices(tree)                 # every node's rest world transform, once
     bones, node_to_joint = skeleton.build_skeleton(tree, joint_nodes, world, warnings)
     built = meshes.build_meshes(raw_meshes, tree, node_index, node_to_joint, world, warnings)
+    morphs.fbx_defaults(built, path, warnings)
     return Model(
         source=source, skeleton=bones,
         clips=[clips.build_clip(c, node_to_joint, built, warnings) for c in raw_clips],
