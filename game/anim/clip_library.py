@@ -10,6 +10,13 @@ Per clip and kind (translation, rotation, scale) the joints split in two:
 The key pair around a time is found for all animated tracks at once:
 directly by arithmetic for evenly spaced keys (BVH, baked FBX), corrected by
 one step either way, and by ``searchsorted`` for uneven tracks.
+
+Morph target weights are one more kind, per clip: ``weight_constant[clip]``
+(S,) holds every morph slot's weight where the clip does not animate it (the
+mesh default, or a single key's value), and ``weight_tracks[clip]`` the
+slots with two or more keys, packed like the joints' tracks (width 1,
+linear between keys, the end keys held outside them).  The rest pose
+(clip ``len(clips)``) shows the defaults.
 """
 from __future__ import annotations
 
@@ -275,14 +282,31 @@ class ClipLibrary:
             self.constant.append((const[0], const[1], const[2][:, 0]))
             self.animated.append(animated)
             self.constant_joints.append(tuple(_other_joints(self.joint_count, a.joints) for a in animated))
-        self.frame_seconds = np.array([_frame_seconds(clip, animated) for clip, animated in
-                                       zip(list(model.clips) + [None], self.animated)])
+        self._pack_weights(model)
+        self.frame_seconds = np.array([_frame_seconds(clip, animated + [weights]) for clip, animated, weights
+                                       in zip(list(model.clips) + [None], self.animated, self.weight_tracks)])
         self.static_inexact = self._static_inexact(model)
         # one row per clip and the rest pose, and an all-False row (crossfades)
         self.no_exact = self.clip_count + 1
         self.exact_by_clip = np.zeros((self.clip_count + 2, self.joint_count), bool)
         for clip, joints in enumerate(self.static_inexact):
             self.exact_by_clip[clip, joints] = True
+
+    def _pack_weights(self, model: Model) -> None:
+        """Per clip (and the rest pose): ``weight_constant`` (S,) float64, the
+        defaults with single-key slots set to their key, and ``weight_tracks``,
+        the slots with two or more keys (:class:`AnimatedTracks`, width 1)."""
+        self.morph_count = model.morph_count
+        defaults = model.morph_defaults()
+        self.weight_constant = []
+        self.weight_tracks = []
+        for clip in list(model.clips) + [None]:
+            tracks = clip.weights if clip is not None else TrackSet.empty(1)
+            constant = defaults.copy()
+            single = tracks.counts() == 1
+            constant[tracks.joints[single]] = tracks.values[tracks.offsets[:-1][single], 0]
+            self.weight_constant.append(constant)
+            self.weight_tracks.append(AnimatedTracks.from_tracks(tracks))
 
     def _static_inexact(self, model: Model) -> list[np.ndarray]:
         """Per clip (and rest): joints without any track whose rest matrix is
@@ -334,6 +358,26 @@ class ClipLibrary:
             i, j, u = tracks_s.locate(seconds)
             v0, v1 = tracks_s.values[i, 0], tracks_s.values[j, 0]
             s[:, tracks_s.joints] = v0 + (v1 - v0) * u
+
+    def sample_weights_into(self, clip: int, seconds: np.ndarray, weights: np.ndarray) -> None:
+        """Write the morph weights ``weights (n, S)`` of characters playing
+        ``clip`` at ``seconds (n,)`` (written whole; it may be a view of
+        selected rows).  Slots the clip does not animate hold their default
+        (or single key); times outside a track's keys hold its first/last
+        key; between keys the weight is ``w0 (1 - u) + w1 u`` (exactly the
+        key on a key, at either end of a pair)."""
+        weights[...] = self.weight_constant[clip]
+        tracks = self.weight_tracks[clip]
+        if len(tracks.joints):
+            i, j, u = tracks.locate(seconds)
+            weights[:, tracks.joints] = tracks.values[i, 0] * (1.0 - u) + tracks.values[j, 0] * u
+
+    def sample_weights(self, clip: int, seconds) -> np.ndarray:
+        """Like :meth:`sample_weights_into`, returning a new ``(n, S)`` float64 array."""
+        seconds = np.atleast_1d(np.asarray(seconds, dtype=np.float64))
+        weights = np.empty((len(seconds), self.morph_count))
+        self.sample_weights_into(clip, seconds, weights)
+        return weights
 
     def sample(self, clip: int, seconds: np.ndarray):
         """Like :meth:`sample_into`, returning new ``(t, q, s)`` arrays."""

@@ -5,7 +5,8 @@ pose on screen at that moment is kept, and for the next ``duration``
 seconds the new clip's pose is blended in from it with a smoothstep weight
 w = 3x² - 2x³ of x = elapsed / duration, so the pose never jumps, not even
 when the clip changes again mid-fade (the kept pose is then itself a
-blend).  Translation and scale lerp; rotations nlerp along the shortest
+blend).  Morph target weights are kept too (``fade_w``) and lerp with the
+same weight w.  Translation and scale lerp; rotations nlerp along the shortest
 path (as ozz-animation blends), then normalise.  The old clip is not
 sampled further: it is held, the new one plays.  Time in a fade follows the
 simulation steps (a paused character still fades in).  ``duration`` 0 cuts.
@@ -27,7 +28,7 @@ CYCLE = (0.0, 0.1, 0.25, 0.5, 1.0)   # seconds: the lengths clip.crossfade (O) c
 def begin(group: CharacterGroup, duration: float) -> np.ndarray:
     """Rows whose clip changed since the last step (before the animation
     system's advance re-anchors them) start a fade from their current
-    local pose; returns those rows."""
+    local pose and morph weights; returns those rows."""
     changed = group.clip != group.anchor_clip
     if not changed.any():                                # the usual step: nothing to do
         return np.zeros(0, np.int64)
@@ -38,10 +39,14 @@ def begin(group: CharacterGroup, duration: float) -> np.ndarray:
     if len(rows) == 0:
         return rows
     shown = np.all(np.isfinite(group.local_q[rows]), axis=(1, 2))
+    if group.morph_count:
+        shown &= np.all(np.isfinite(group.weights[rows]), axis=1)
     rows = rows[shown]                                   # a fresh row has no pose to keep
     group.fade_t[rows] = group.local_t[rows]
     group.fade_q[rows] = group.local_q[rows]
     group.fade_s[rows] = group.local_s[rows]
+    if group.morph_count:
+        group.fade_w[rows] = group.weights[rows]
     group.fade_elapsed[rows] = 0.0
     group.fade_duration[rows] = duration
     return rows
@@ -56,7 +61,8 @@ def weight(elapsed, duration):
 
 def apply(group: CharacterGroup, dt: float) -> np.ndarray:
     """Advance every fading row by ``dt`` and blend its freshly sampled
-    local pose with the kept one (in place); returns the fading rows."""
+    local pose and morph weights with the kept ones (in place); returns the
+    fading rows."""
     fading = group.fade_elapsed < group.fade_duration
     if not fading.any():
         return np.zeros(0, np.int64)
@@ -70,6 +76,9 @@ def apply(group: CharacterGroup, dt: float) -> np.ndarray:
     old_q = np.where(np.sum(old_q * new_q, axis=-1, keepdims=True) < 0, -old_q, old_q)
     q = old_q + (new_q - old_q) * wv
     group.local_q[rows] = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    if group.morph_count:
+        old_w = group.fade_w[rows]
+        group.weights[rows] = old_w + (group.weights[rows] - old_w) * w[:, None]
     done = rows[group.fade_elapsed[rows] >= group.fade_duration[rows]]
     group.fade_duration[done] = 0.0
     group.fade_elapsed[done] = 0.0

@@ -1,7 +1,8 @@
 """Compiled per-frame kernels (numba, cached on disk): sampling and propagation.
 
 These do the same arithmetic as the numpy reference code
-(``ClipLibrary.sample_into`` and ``game.anim.propagation.propagate_numpy``) in
+(``ClipLibrary.sample_into``, ``ClipLibrary.sample_weights_into`` and
+``game.anim.propagation.propagate_numpy``) in
 one pass over the packed arrays, with no Python per joint or per character.
 Quaternions are w, x, y, z; matrices 4x4 for column vectors.  Clip data is
 read from the float32 records of :class:`AnimatedTracks` (``packed``); the
@@ -253,6 +254,19 @@ def sample_into(library, clip: int, seconds, t, q, s) -> None:
             sample_vectors_aligned(seconds, 1, *_aligned_args(tracks_s), s[..., None])
         else:
             sample_vectors(seconds, 1, *_track_args(tracks_s), s[..., None])
+
+
+def sample_weights_into(library, clip: int, seconds, weights) -> None:
+    """Compiled twin of ``ClipLibrary.sample_weights_into`` (same contract):
+    the morph weights ``(n, S)`` lerp like the scales (the same kernels and
+    signatures, float32 keys)."""
+    weights[...] = library.weight_constant[clip]
+    tracks = library.weight_tracks[clip]
+    if len(tracks.joints):
+        if tracks.frames is not None:
+            sample_vectors_aligned(seconds, 1, *_aligned_args(tracks), weights[..., None])
+        else:
+            sample_vectors(seconds, 1, *_track_args(tracks), weights[..., None])
 
 
 def _aligned_args(tracks: AnimatedTracks):

@@ -1,7 +1,8 @@
 """Posing: the one way to compute world poses of a model at given times.
 
 :func:`pose` runs sampling and propagation on rows of a group (spawning
-uses it, so the first frame is already posed).  :func:`pose_at` poses a
+uses it, so the first frame is already posed); the sampling also writes
+the rows' morph target ``weights``.  :func:`pose_at` poses a
 model at many clip times at once on a private group, one paused row per
 time, without esper: the framing, the motion trail and the pose export all
 use it, through the same kernels as the characters on screen (the numpy
@@ -18,7 +19,7 @@ from game.core.model import Model
 
 
 def pose(group: CharacterGroup, rows: slice = slice(None), reference: bool | None = None) -> None:
-    """Write ``local_*`` and ``world`` of ``rows`` from their clip at their time;
+    """Write ``local_*``, ``weights`` and ``world`` of ``rows`` from their clip at their time;
     ``reference`` as :mod:`game.anim.backend` reads it (None: the numpy twins
     until the compiled kernels are ready, then the kernels)."""
     kernels = backend.kernels_for(reference)        # one choice for both halves
@@ -35,9 +36,11 @@ def pose_at(model: Model, clip: int, seconds, library: ClipLibrary | None = None
     pose).  Times are used as given: sampling holds the first key before the
     clip and the last after it; callers clamp or wrap.  Row ``i`` is time
     ``i``; ``group.world`` is ``(n, J, 4, 4)`` in ``dtype``, placed by
-    ``placement`` (4x4, default identity).  ``group`` is reused when it is
-    of this model and has ``n`` rows (a trail sampled every frame keeps its
-    buffers); the returned group's arrays are overwritten by the next call.
+    ``placement`` (4x4, default identity); ``group.weights`` ``(n, S)`` the
+    morph target weights (slots of ``Model.morph_bases``) at those times.
+    ``group`` is reused when it is of this model and has ``n`` rows (a trail
+    sampled every frame keeps its buffers); the returned group's arrays are
+    overwritten by the next call.
     """
     library = library if library is not None else ClipLibrary.for_model(model)
     times = np.atleast_1d(np.asarray(seconds, np.float64))

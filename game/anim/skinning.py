@@ -1,4 +1,6 @@
-"""Linear blend skinning data: packed influences, joint palettes and a CPU skinner.
+"""Linear blend skinning data: packed influences, joint palettes and a CPU skinner;
+morph targets and one character pose's world-space vertices (the CPU
+reference of what the viewer draws, and of ``--export-poses --vertices``).
 
 Plain numpy, no GL.  Conventions (the same as the rest of the project):
 
@@ -24,6 +26,11 @@ the mesh's node itself is animated.  It is also DirectX's rule (a skinned
 mesh's frame transform is ignored): assimp's X files give offsets relative to
 world, so ``BCN_Epileptic.X`` at rest has an identity palette, while the FBX
 files bind at ``node_matrix @ inverse(offset)`` (palette == node_matrix).
+
+Morph targets (:func:`morph_vertices`) apply before skinning, in mesh node
+space: ``v + sum_t w_t * delta_t`` and ``n + sum_t w_t * dn_t``;
+:func:`deform_mesh` then skins (or, without bones, moves by the mesh's node:
+:func:`rigid_matrix`) and normalises the normals, all in float64.
 """
 from __future__ import annotations
 
@@ -136,3 +143,112 @@ def skin_cpu(mesh: Mesh, palette: np.ndarray, joints: np.ndarray, weights: np.nd
     length = np.linalg.norm(cof, axis=1, keepdims=True)
     normals = np.divide(cof, length, out=np.zeros_like(cof), where=length > 0)
     return positions.astype(np.float32), normals.astype(np.float32)
+
+
+# ------------------------------------------------ morph targets and one pose's vertices
+#
+# The CPU reference of what the viewer draws (and ``--export-poses
+# --vertices`` prints): morph in the mesh's node space, then skin, all in
+# float64.  The functions above are unchanged; :func:`skin_points` is
+# :func:`skin_cpu`'s arithmetic on given vertices and normals, kept in float64.
+
+
+def morph_vertices(mesh: Mesh, weights=None):
+    """Mesh-node-space positions and normals of ``mesh`` with its morph targets applied.
+
+    ``positions = vertices + sum_t weights[t] * morph_positions[t]`` and
+    ``normals = normals + sum_t weights[t] * morph_normals[t]`` (relative
+    morphing, as glTF; the normals are not renormalised here: skinning
+    does, after).  ``weights`` (T,) are the mesh's own target weights (its
+    slots ``Model.morph_bases()[m]:[m + 1]`` of ``CharacterGroup.weights``);
+    None gives ``mesh.morph_defaults``.  A mesh without targets returns its
+    vertices and normals.  Returns ``positions (V, 3)`` and ``normals (V, 3)``
+    float64.  ValueError when ``weights`` is not (T,).
+    """
+    positions = np.asarray(mesh.vertices, dtype=np.float64).copy()
+    normals = np.asarray(mesh.normals, dtype=np.float64).copy()
+    count = mesh.morph_count
+    w = np.asarray(mesh.morph_defaults if weights is None else weights, dtype=np.float64)
+    if w.shape != (count,):
+        raise ValueError(f"mesh '{mesh.name}': {count} morph weights expected, got shape {w.shape}")
+    active = np.flatnonzero(w != 0)
+    if len(active):
+        w = w[active]
+        positions += np.einsum("t,tvi->vi", w, np.asarray(mesh.morph_positions[active], np.float64))
+        normals += np.einsum("t,tvi->vi", w, np.asarray(mesh.morph_normals[active], np.float64))
+    return positions, normals
+
+
+def skin_points(vertices: np.ndarray, normals: np.ndarray, palette: np.ndarray, joints: np.ndarray,
+                weights: np.ndarray, rigid: np.ndarray):
+    """:func:`skin_cpu`'s linear blend skinning of given ``vertices (V, 3)``
+    and ``normals (V, 3)`` (e.g. morphed ones), in float64 throughout.
+
+    ``palette (B, 4, 4)`` (B may be 0), ``joints``/``weights (V, k)`` as
+    :func:`pack_weights` gives them; vertices whose weights sum to 0 are
+    moved by ``rigid (4, 4)``.  Normals are ``inverse(M3)^T @ n``, normalised
+    (zero stays zero).  Returns ``positions (V, 3)``, ``normals (V, 3)`` float64.
+    """
+    palette = np.asarray(palette, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    count = len(vertices)
+    if palette.shape[0] == 0:
+        blend = np.zeros((count, 4, 4))
+    else:
+        blend = np.einsum("vk,vkij->vij", w, palette[np.asarray(joints)])
+    loose = w.sum(axis=1) == 0
+    blend[loose] = np.asarray(rigid, dtype=np.float64)
+    a = blend[:, :3, :3]
+    positions = np.einsum("vij,vj->vi", a, np.asarray(vertices, np.float64)) + blend[:, :3, 3]
+    c0, c1, c2 = a[:, :, 0], a[:, :, 1], a[:, :, 2]
+    n = np.asarray(normals, np.float64)
+    cof = (n[:, 0:1] * np.cross(c1, c2) + n[:, 1:2] * np.cross(c2, c0)
+           + n[:, 2:3] * np.cross(c0, c1))
+    det = np.einsum("vi,vi->v", c0, np.cross(c1, c2))
+    cof *= np.where(det < 0, -1.0, 1.0)[:, None]
+    length = np.linalg.norm(cof, axis=1, keepdims=True)
+    return positions, np.divide(cof, length, out=np.zeros_like(cof), where=length > 0)
+
+
+def rigid_matrix(mesh: Mesh, world: np.ndarray, placement: np.ndarray | None = None) -> np.ndarray:
+    """(4, 4) float64: where ``mesh``'s node is for one character, as the
+    renderer places unskinned meshes and unweighted vertices
+    (``systems/render/meshes.py`` ``instance_matrices``): the world matrix of
+    its ``node_joint`` (``world (J, 4, 4)``, the character's placement
+    included) @ ``node_offset``; with no joint (-1), ``placement`` (default
+    identity) @ ``node_matrix``."""
+    if mesh.node_joint >= 0:
+        return np.asarray(world[mesh.node_joint], np.float64) @ np.asarray(mesh.node_offset, np.float64)
+    place = np.eye(4) if placement is None else np.asarray(placement, np.float64)
+    return place @ np.asarray(mesh.node_matrix, np.float64)
+
+
+def deform_mesh(mesh: Mesh, world: np.ndarray, weights=None, placement: np.ndarray | None = None,
+                influences: tuple | None = None, skinned: bool | None = None):
+    """World-space vertices and normals of ``mesh`` for one character pose.
+
+    ``world (J, 4, 4)``: the character's joint world matrices
+    (``CharacterGroup.world[row]``); ``weights (T,)``: the mesh's morph
+    weights (None: its defaults); ``placement (4, 4)``: the character's
+    placement (used only for a mesh on no joint; default identity).
+    Order, as the viewer draws: morph in mesh node space
+    (:func:`morph_vertices`), then linear blend skinning with the palette
+    ``world[bone_joints[b]] @ offsets[b]`` (:func:`joint_palette`) and the
+    influences of :func:`pack_weights` (up to 4 per vertex, the largest,
+    renormalised; pass ``influences = (joints, weights)`` to reuse them),
+    or, for a mesh without bones (``skinned`` False; default: it has bones)
+    and for vertices with no weight, :func:`rigid_matrix`.  Normals are
+    transformed by the inverse transpose and normalised (zero stays zero).
+
+    Returns ``positions (V, 3)`` and ``normals (V, 3)``, float64, in world
+    space (the model's units and axes).
+    """
+    positions, normals = morph_vertices(mesh, weights)
+    rigid = rigid_matrix(mesh, world, placement)
+    if skinned is None:
+        skinned = len(mesh.bone_joints) > 0
+    if not skinned:
+        loose = np.zeros((len(positions), 1))
+        return skin_points(positions, normals, np.zeros((0, 4, 4)), loose.astype(np.int32), loose, rigid)
+    joints, influence = influences if influences is not None else pack_weights(mesh)[:2]
+    return skin_points(positions, normals, joint_palette(world, mesh), joints, influence, rigid)

@@ -27,7 +27,7 @@ import numpy as np
 from game.anim import backend, clock, posing, propagation, sampling
 from game.anim.clip_library import ClipLibrary
 from game.anim.pose_store import CharacterGroup
-from game.core.model import Clip, Model, Skeleton, TrackSet
+from game.core.model import Clip, Mesh, Model, Skeleton, TrackSet
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 COMMAND = (sys.executable, "-m", "game.anim.warm")
@@ -49,10 +49,22 @@ def _turns(count: int) -> np.ndarray:
     return np.stack([np.cos(half), 0 * half, 0 * half, np.sin(half)], axis=1)
 
 
+def _morph_mesh() -> Mesh:
+    """One triangle on joint 0 with two morph targets (the weights' samplers)."""
+    vertices = np.eye(3, dtype=np.float32)
+    deltas = np.stack([vertices, -vertices]).astype(np.float32)
+    return Mesh("warm", vertices, vertices.copy(), None, np.array([[0, 1, 2]], np.uint32), 0, "j0", 0,
+                np.eye(4), np.zeros(0, np.int32), np.zeros((0, 4, 4)), np.zeros(0, np.uint32),
+                np.zeros(0, np.int32), np.zeros(0, np.float32), morph_names=["a", "b"],
+                morph_positions=deltas, morph_normals=np.zeros_like(deltas),
+                morph_defaults=np.zeros(2, np.float32))
+
+
 def sample_model() -> Model:
-    """Three joints in a chain (the last unanimated: constant fill) and two
-    clips: uneven keys (the general samplers) and one shared uniform grid
-    (the aligned samplers): every kernel and argument type the viewer uses."""
+    """Three joints in a chain (the last unanimated: constant fill), a mesh
+    with two morph targets, and two clips: uneven keys (the general
+    samplers) and one shared uniform grid (the aligned samplers): every
+    kernel and argument type the viewer uses."""
     count = 3
     names = [f"j{k}" for k in range(count)]
     eye = np.tile(np.eye(4), (count, 1, 1))
@@ -65,8 +77,9 @@ def sample_model() -> Model:
         clips.append(Clip(name, 1.0, 25.0, False,
                           _tracks([0, 1], times, np.linspace(0.0, 1.0, 3 * keys).reshape(keys, 3)),
                           _tracks([0, 1], times, _turns(keys)),
-                          _tracks([0, 1], times, np.linspace(1.0, 2.0, keys)[:, None])))
-    return Model("game.anim.warm", skeleton, clips, [])
+                          _tracks([0, 1], times, np.linspace(1.0, 2.0, keys)[:, None]),
+                          _tracks([0, 1], times, np.linspace(0.0, 1.0, keys)[:, None])))
+    return Model("game.anim.warm", skeleton, clips, [_morph_mesh()])
 
 
 def exercise() -> None:

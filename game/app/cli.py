@@ -37,6 +37,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--export-poses", metavar="OUT.json",
                         help="write world poses at --times as JSON ('-' for stdout), then exit")
     parser.add_argument("--times", help="comma-separated seconds for --export-poses, e.g. 0,0.5,1.25")
+    parser.add_argument("--vertices", action="store_true",
+                        help="with --export-poses: also every mesh's morph weights and its morphed, "
+                             "skinned world-space vertices and normals")
     parser.add_argument("--screenshot", metavar="OUT.png",
                         help="render one frame offscreen (no display needed) to a PNG, then exit")
     parser.add_argument("--time", type=float, default=0.0, metavar="T",
@@ -83,6 +86,8 @@ def run(argv: list[str]) -> int:
         times = parse_times(args.times)
     elif args.times is not None:
         raise UsageError("--times is only used with --export-poses")
+    if args.vertices and not args.export_poses:
+        raise UsageError("--vertices is only used with --export-poses")
     if not 1 <= args.crowd <= 100_000:
         raise UsageError("--crowd must be between 1 and 100000")
     if not math.isfinite(args.time):
@@ -106,7 +111,7 @@ def run(argv: list[str]) -> int:
     clip = model.find_clip(args.clip)
     if args.export_poses:
         from game.analysis import pose_export
-        pose_export.write_json(pose_export.export_poses(model, clip, times), args.export_poses)
+        pose_export.write_json(pose_export.export_poses(model, clip, times, args.vertices), args.export_poses)
         return 0
     from game.analysis.info import describe
     sys.stdout.write(describe(model))

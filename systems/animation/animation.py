@@ -1,6 +1,7 @@
 """Animation system: advance every character's playback by ``dt``, sample
-its clip into local transforms and blend crossfades (whole arrays, no loop
-over joints; the work is in :mod:`game.anim`)."""
+its clip into local transforms and morph target weights (``group.weights``,
+every character, every step) and blend crossfades (whole arrays, no loop
+over joints or characters; the work is in :mod:`game.anim`)."""
 from __future__ import annotations
 
 from game.anim import clock, crossfade, sampling
@@ -10,8 +11,9 @@ from systems.animation.group_system import GroupSystem
 
 
 class AnimationSystem(GroupSystem):
-    """Playback, keyframe sampling and crossfades (``store.crossfade``
-    seconds, see :mod:`game.anim.crossfade`) for every character group."""
+    """Playback, keyframe and morph weight sampling and crossfades
+    (``store.crossfade`` seconds, see :mod:`game.anim.crossfade`) for every
+    character group."""
 
     STAGE = stages.ANIMATE
 

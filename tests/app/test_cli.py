@@ -113,6 +113,24 @@ def test_export_by_clip_name_and_index(models):
     assert by_name["world_positions"] == by_index["world_positions"]
 
 
+def test_export_vertices_of_a_static_model(models):
+    """No joints, no clip: --vertices still exports the meshes at rest
+    (the morph and skinned cases: tests/analysis/test_pose_export_vertices.py)."""
+    result = run(os.path.join(models, "Collada/human.zae"), "--export-poses", "-", "--times", "0,1",
+                 "--vertices")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert data["clip"] is None and data["times"] == [0.0, 0.0] and data["joints"] == []
+    assert len(data["meshes"]) == 2
+    for mesh in data["meshes"]:
+        vertices = np.array(mesh["vertices"])
+        assert vertices.shape == (2, mesh["vertex_count"], 3) and np.isfinite(vertices).all()
+        assert np.array_equal(vertices[0], vertices[1])
+        normals = np.linalg.norm(np.array(mesh["normals"]), axis=-1)
+        assert np.allclose(normals[normals > 0], 1.0)
+        assert np.array(mesh["faces"]).max() < mesh["vertex_count"]
+
+
 @pytest.mark.parametrize("args, status, message", [
     (["{m}/nothere.bvh", "--info"], 1, "nothere.bvh: no such file"),
     (["{m}", "--info"], 1, "is a directory"),
@@ -125,6 +143,7 @@ def test_export_by_clip_name_and_index(models):
     (["{m}/BVH/01_01.bvh", "--export-poses", "-", "--times", "nan"], 2, "not a finite number"),
     (["{m}/BVH/01_01.bvh", "--export-poses", "-"], 2, "needs --times"),
     (["{m}/BVH/01_01.bvh", "--times", "1"], 2, "only used with --export-poses"),
+    (["{m}/BVH/01_01.bvh", "--vertices"], 2, "--vertices is only used with --export-poses"),
     (["{m}/BVH/01_01.bvh", "--bogus"], 2, "unrecognized arguments: --bogus"),
     (["{m}/BVH/01_01.bvh", "--export-poses", "/nonexistent/dir/x.json", "--times", "0"], 1,
      "cannot write the pose file"),
