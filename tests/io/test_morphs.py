@@ -92,15 +92,11 @@ def cube(each_library):
 
 
 def vertex_order(gltf, library):
-    """Which file vertex each loaded vertex is: 5.2 keeps the file's order,
-    6.0.5 renumbers them in the order the index buffer first uses them."""
+    """Which file vertex each loaded vertex is: the file's own order with both
+    libraries (6.0.5 renumbers the vertices by first use, which the loader
+    undoes: game/io/scene/gltf_order.py)."""
     prim = gltf.json["meshes"][0]["primitives"][0]
-    count = gltf.json["accessors"][prim["attributes"]["POSITION"]]["count"]
-    if library == "system":
-        return np.arange(count)
-    indices = gltf.accessor(prim["indices"])
-    _, first = np.unique(indices, return_index=True)
-    return indices[np.sort(first)].astype(np.int64)
+    return np.arange(gltf.json["accessors"][prim["attributes"]["POSITION"]]["count"])
 
 
 # ---------------------------------------------------------------- glTF

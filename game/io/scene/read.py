@@ -23,7 +23,7 @@ from game.core.errors import ModelError
 from game.core.model import Model
 from game.io.assimp.abi import IMPORT_FLAGS
 from game.io.assimp.library import library
-from game.io.scene import clips, materials, meshes, morphs, nodes, skeleton
+from game.io.scene import clips, gltf_order, materials, meshes, morphs, nodes, skeleton
 
 
 def check_readable(path: str) -> None:
@@ -63,6 +63,7 @@ def read_scene(scene, lib, source: str, path: str) -> Model:
     tree = nodes.read_nodes(scene.mRootNode)
     node_index = nodes.index_by_name(tree, warnings)
     raw_meshes = [meshes.read_mesh(scene.mMeshes[m].contents, lib) for m in range(scene.mNumMeshes)]
+    gltf_order.restore(path, raw_meshes)               # 6.0 renumbers glTF vertices: the file's order
     raw_clips = [clips.read_animation(scene.mAnimations[a].contents, lib, a, node_index, warnings)
                  for a in range(scene.mNumAnimations)]
     marked = _marked_nodes(raw_meshes, raw_clips, node_index, warnings)
