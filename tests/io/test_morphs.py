@@ -159,13 +159,14 @@ def test_gltf_clip_has_the_samplers_weight_keys(cube):
     w = clip.weights
     assert w.joints.tolist() == [0, 1] and w.counts().tolist() == [127, 127]
     assert w.values.shape == (254, 1)
-    # assimp clamps negative weights to 0: the file has one (-1.5e-7)
+    # assimp clamps negative weights to 0 (the file has one, -1.5e-7) and gives times as
+    # float32(t) * 1000: the loader takes the sampler's keys from the file itself
+    # (game/io/scene/gltf_weights.py), so both are the file's
     assert (weights < 0).sum() == 1
     for slot in (0, 1):
         track = w.track(slot)
-        assert np.array_equal(track.times, ticks / 1000.0)
-        assert np.array_equal(track.values[:, 0], np.maximum(weights[:, slot], 0).astype(np.float64))
-        assert np.abs(track.times - times).max() < 1e-6         # within float32 of the file's seconds
+        np.testing.assert_allclose(track.times, times.astype(np.float64), rtol=1e-15, atol=0)
+        assert np.array_equal(track.values[:, 0], weights[:, slot].astype(np.float64))
     assert np.ptp(w.values) == 1.0                              # the weights really move, 0 to 1
 
 
