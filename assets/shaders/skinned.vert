@@ -1,19 +1,42 @@
 #version 330 core
-// Linear blend skinning, instanced: up to 4 influences per vertex.  Row i
-// of the RGBA32F `palette` texture holds instance (character) i's joint
-// palette (world @ offset, column-major mat4s, four texels per matrix) and,
-// at `rigid_index`, its rigid transform, used by unweighted vertices and
-// unskinned meshes.  One draw call draws every character.
-in vec3 position;
-in vec3 normal;
-in vec4 joints;
-in vec4 weights;
-in float heat;              // skin weight of the selected joint (weights view)
-in vec2 uv;
+// Morph targets, then linear blend skinning, instanced: up to 4 influences
+// per vertex.  Row i of the RGBA32F `palette` texture holds instance
+// (character) i's joint palette (world @ offset, column-major mat4s, four
+// texels per matrix) and, at `rigid_index`, its rigid transform, used by
+// unweighted vertices and unskinned meshes.  One draw call draws every
+// character.
+//
+// Compiled twice (systems/render/meshes.py): without MORPH_TARGETS for the
+// meshes drawn unmorphed (no morph code at all: an unexecuted morph loop
+// still cost llvmpipe ~14 % per vertex), and with it for the others.
+// Morphing (relative, as glTF and three.js: in the mesh's node space,
+// before skinning): position = base + sum_t w_t * dpos_t, normal likewise.
+// Row i of the RG32F `morph_weights` texture holds instance i's nonzero
+// weights as (target index, weight), a weight of 0 ending the row; at most
+// `morph_count` of them are read.  The RGB32F `morph_deltas` texture holds
+// the mesh's `morph_targets` targets: the position delta of vertex v for
+// target t at texel (v % morph_width, t * morph_rows + v / morph_width),
+// its normal delta `morph_targets * morph_rows` rows further down.
+//
+// Attribute locations are fixed: both programs draw the same vertex arrays.
+layout(location = 0) in vec3 position;
+layout(location = 1) in vec3 normal;
+layout(location = 2) in vec4 joints;
+layout(location = 3) in vec4 weights;
+layout(location = 4) in float heat;     // skin weight of the selected joint (weights view)
+layout(location = 5) in vec2 uv;
 uniform mat4 view_proj;
 uniform int rigid_index;
 uniform int skinned;
 uniform sampler2D palette;
+#ifdef MORPH_TARGETS
+uniform int morph_count;
+uniform int morph_targets;
+uniform int morph_width;
+uniform int morph_rows;
+uniform sampler2D morph_deltas;
+uniform sampler2D morph_weights;
+#endif
 out vec3 v_normal;
 out float v_heat;
 out vec2 v_uv;
@@ -27,13 +50,28 @@ mat4 bone(int index) {
 }
 
 void main() {
+    vec3 p = position;
+    vec3 n = normal;
+#ifdef MORPH_TARGETS
+    int column = gl_VertexID % morph_width;
+    int row = gl_VertexID / morph_width;
+    int normals = morph_targets * morph_rows;
+    for (int k = 0; k < morph_count; ++k) {
+        vec2 entry = texelFetch(morph_weights, ivec2(k, gl_InstanceID), 0).rg;
+        if (entry.y == 0.0)
+            break;
+        int first = int(entry.x) * morph_rows + row;
+        p += entry.y * texelFetch(morph_deltas, ivec2(column, first), 0).rgb;
+        n += entry.y * texelFetch(morph_deltas, ivec2(column, first + normals), 0).rgb;
+    }
+#endif
     mat4 m = bone(rigid_index);
     if (skinned == 1 && weights.x + weights.y + weights.z + weights.w > 0.0) {
         m = weights.x * bone(int(joints.x)) + weights.y * bone(int(joints.y))
           + weights.z * bone(int(joints.z)) + weights.w * bone(int(joints.w));
     }
-    gl_Position = view_proj * (m * vec4(position, 1.0));
-    v_normal = transpose(inverse(mat3(m))) * normal;
+    gl_Position = view_proj * (m * vec4(p, 1.0));
+    v_normal = transpose(inverse(mat3(m))) * n;
     v_heat = heat;
     v_uv = uv;
 }

@@ -5,8 +5,10 @@ offscreen renderer import the render modules).
 * :class:`LineBuffer`: coloured segments (one dynamic buffer, one draw call).
 * :class:`CubeInstances`: a unit cube drawn once per instance with
   ``glDrawArraysInstanced`` (per-instance centre, size and colour).
-* :class:`MeshBuffer`: a static triangle mesh drawn instanced;
-  :class:`PaletteTexture`: the joint matrices of every instance.
+* :class:`MeshBuffer`: a static triangle mesh drawn instanced, with its
+  :class:`MorphTargets` (the morph deltas, a float texture) if it has any;
+  :class:`PaletteTexture`: the joint matrices of every instance;
+  :class:`MorphWeights`: the morph weights of every instance.
 * :func:`load_program`, :func:`using`: the shader programs of
   ``assets/shaders`` and one pass's use of one (``view_proj``, light).
 * :func:`load_texture`, :func:`bind_texture`: diffuse images.
@@ -33,13 +35,22 @@ TRIANGLES = gl.GL_TRIANGLES     # the primitive of pyglet vertex lists of triang
 LIGHT = np.array([0.4, 0.8, 0.45]) / np.linalg.norm([0.4, 0.8, 0.45])
 
 
-def load_program(name: str) -> ShaderProgram:
-    """Compile ``assets/shaders/<name>.vert`` and ``.frag``."""
-    sources = []
-    for kind in ("vert", "frag"):
-        with open(os.path.join(SHADERS, f"{name}.{kind}")) as handle:
-            sources.append(Shader(handle.read(), "vertex" if kind == "vert" else "fragment"))
-    return ShaderProgram(*sources)
+def shader_source(name: str, kind: str, defines: tuple[str, ...] = ()) -> str:
+    """The text of ``assets/shaders/<name>.<kind>`` (kind "vert" or "frag"),
+    ``#define D 1`` for each of ``defines`` inserted after its ``#version`` line."""
+    with open(os.path.join(SHADERS, f"{name}.{kind}")) as handle:
+        text = handle.read()
+    if defines:
+        version, _, rest = text.partition("\n")
+        text = version + "\n" + "".join(f"#define {define} 1\n" for define in defines) + rest
+    return text
+
+
+def load_program(name: str, defines: tuple[str, ...] = ()) -> ShaderProgram:
+    """Compile ``assets/shaders/<name>.vert`` and ``.frag`` (with ``defines``,
+    see :func:`shader_source`)."""
+    return ShaderProgram(*(Shader(shader_source(name, kind, defines), "vertex" if kind == "vert" else "fragment")
+                           for kind in ("vert", "frag")))
 
 
 def set_matrix(program: ShaderProgram, name: str, matrix: np.ndarray) -> None:
@@ -301,10 +312,15 @@ class CubeInstances:
 
 class MeshBuffer:
     """One triangle mesh: positions, normals, 4 joint indices and 4 weights
-    per vertex (static), and its index buffer; drawn instanced."""
+    per vertex (static), its index buffer and its morph targets' texture
+    (``morph``, or None); drawn instanced."""
 
-    def __init__(self, program: ShaderProgram, vertices, normals, joints, weights, faces, uvs=None):
+    def __init__(self, program: ShaderProgram, vertices, normals, joints, weights, faces, uvs=None,
+                 morph: "MorphTargets | None" = None):
+        """``morph``: the mesh's morph deltas (owned from now on: freed with
+        the buffer), None for a mesh without targets."""
         self.program = program
+        self.morph = morph
         self.vao = _VertexArray()
         self.data = _Buffer()
         self.vao.bind()
@@ -342,10 +358,37 @@ class MeshBuffer:
         self.data.delete()
         self.heat.delete()
         self.uv.delete()
+        if self.morph is not None:
+            self.morph.delete()
+            self.morph = None
         if self.indices.value:
             gl.glDeleteBuffers(1, ctypes.byref(self.indices))
             self.indices = gl.GLuint()
         self.vao.delete()
+
+
+def max_texture_size() -> int:
+    """GL_MAX_TEXTURE_SIZE: the most texels a row (and rows) a 2D texture may have."""
+    limit = gl.GLint()
+    gl.glGetIntegerv(gl.GL_MAX_TEXTURE_SIZE, ctypes.byref(limit))
+    return int(limit.value)
+
+
+def _data_texture() -> gl.GLuint:
+    """A new 2D texture, bound to the active unit, read texel by texel
+    (nearest filtering, no mipmaps: complete for ``texelFetch``)."""
+    texture = gl.GLuint()
+    gl.glGenTextures(1, ctypes.byref(texture))
+    gl.glBindTexture(gl.GL_TEXTURE_2D, texture)
+    for parameter in (gl.GL_TEXTURE_MIN_FILTER, gl.GL_TEXTURE_MAG_FILTER):
+        gl.glTexParameteri(gl.GL_TEXTURE_2D, parameter, gl.GL_NEAREST)
+    return texture
+
+
+def _delete_texture(texture: gl.GLuint) -> gl.GLuint:
+    if texture.value:
+        gl.glDeleteTextures(1, ctypes.byref(texture))
+    return gl.GLuint()
 
 
 class PaletteTexture:
@@ -354,15 +397,10 @@ class PaletteTexture:
     texel, read with texelFetch(ivec2(4 * matrix + column, instance))."""
 
     def __init__(self):
-        self.texture = gl.GLuint()
-        gl.glGenTextures(1, ctypes.byref(self.texture))
-        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
-        for parameter in (gl.GL_TEXTURE_MIN_FILTER, gl.GL_TEXTURE_MAG_FILTER):
-            gl.glTexParameteri(gl.GL_TEXTURE_2D, parameter, gl.GL_NEAREST)
+        gl.glActiveTexture(gl.GL_TEXTURE0)
+        self.texture = _data_texture()
         self.size = (0, 0)
-        limit = gl.GLint()
-        gl.glGetIntegerv(gl.GL_MAX_TEXTURE_SIZE, ctypes.byref(limit))
-        self.max_size = int(limit.value)
+        self.max_size = max_texture_size()
 
     def upload(self, matrices: np.ndarray) -> None:
         """``matrices`` (n, M, 4, 4) (or (M, 4, 4): one instance), column
@@ -387,6 +425,91 @@ class PaletteTexture:
         gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
 
     def delete(self) -> None:
-        if self.texture.value:
-            gl.glDeleteTextures(1, ctypes.byref(self.texture))
-            self.texture = gl.GLuint()
+        self.texture = _delete_texture(self.texture)
+
+
+class MorphTargets:
+    """The position and normal deltas of one mesh's T morph targets (static)
+    for the vertex shader: one RGB32F texture, ``width`` texels a row and
+    ``rows = ceil(V / width)`` rows per target.  Target ``t``'s delta of
+    vertex ``v`` is texel ``(v % width, t * rows + v // width)`` for the
+    position and ``(v % width, (T + t) * rows + v // width)`` for the normal
+    (all position deltas first, then all normal deltas; the last row of a
+    target is padded with zeros).  ``width`` defaults to ``min(V,
+    GL_MAX_TEXTURE_SIZE)``; the ``2 * T * rows`` rows must fit as well
+    (:meth:`fits`; 16,384 on llvmpipe: 8,192 targets of 16,384 vertices).
+    Bound to texture unit :attr:`UNIT`."""
+
+    UNIT = 2
+
+    def __init__(self, positions: np.ndarray, normals: np.ndarray, width: int | None = None):
+        """``positions``, ``normals``: (T, V, 3) deltas; ValueError if they do not fit."""
+        positions = np.asarray(positions, np.float32)
+        normals = np.asarray(normals, np.float32)
+        self.count, vertices = positions.shape[:2]
+        limit = max_texture_size()
+        self.width, self.rows = self.layout(vertices, limit, width)
+        height = 2 * self.count * self.rows
+        if not (0 < self.width <= limit and 0 < height <= limit) or normals.shape != positions.shape:
+            raise ValueError(f"{self.count} morph targets of {vertices} vertices do not fit a "
+                             f"{limit} x {limit} texture")
+        texels = np.zeros((2, self.count, self.rows * self.width, 3), np.float32)
+        texels[0, :, :vertices] = positions
+        texels[1, :, :vertices] = normals
+        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
+        self.texture = _data_texture()
+        gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGB32F, self.width, height, 0, gl.GL_RGB,
+                        gl.GL_FLOAT, texels.ctypes.data)
+
+    @staticmethod
+    def layout(vertices: int, limit: int, width: int | None = None) -> tuple[int, int]:
+        """``(width, rows per target)`` for ``vertices`` under a texture size ``limit``."""
+        width = max(1, min(vertices, limit) if width is None else int(width))
+        return width, max(1, -(-vertices // width))
+
+    @classmethod
+    def fits(cls, count: int, vertices: int, limit: int) -> bool:
+        """Whether ``count`` targets of ``vertices`` vertices fit a texture of ``limit`` texels a side."""
+        _, rows = cls.layout(vertices, limit)
+        return 0 < 2 * count * rows <= limit
+
+    def bind(self) -> None:
+        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+
+    def delete(self) -> None:
+        self.texture = _delete_texture(self.texture)
+
+
+class MorphWeights:
+    """The morph weights of many instances for the vertex shader: an RG32F
+    texture, one row per instance, texel ``k`` = (target index, weight) of
+    the instance's ``k``-th nonzero weight, read with ``texelFetch(ivec2(k,
+    instance))``; a weight of 0 ends the row (see
+    ``systems.render.meshes.instance_morphs``).  Bound to texture unit
+    :attr:`UNIT`."""
+
+    UNIT = 3
+
+    def __init__(self):
+        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
+        self.texture = _data_texture()
+        self.size = (0, 0)
+
+    def upload(self, entries: np.ndarray) -> None:
+        """``entries`` (n, K, 2): (target, weight) per instance; n and K at
+        most GL_MAX_TEXTURE_SIZE (draw in chunks); left bound to :attr:`UNIT`."""
+        entries = np.ascontiguousarray(entries, np.float32)
+        size = (entries.shape[1], entries.shape[0])
+        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+        if size != self.size:
+            self.size = size
+            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RG32F, size[0], size[1], 0, gl.GL_RG,
+                            gl.GL_FLOAT, entries.ctypes.data)
+        else:
+            gl.glTexSubImage2D(gl.GL_TEXTURE_2D, 0, 0, 0, size[0], size[1], gl.GL_RG, gl.GL_FLOAT,
+                               entries.ctypes.data)
+
+    def delete(self) -> None:
+        self.texture = _delete_texture(self.texture)
