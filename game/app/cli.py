@@ -53,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "0 cuts; O cycles it)")
     parser.add_argument("--select", metavar="JOINT",
                         help="select this joint (by name) and show its inspector and motion trail")
+    parser.add_argument("--inspector", action="store_true",
+                        help="show the inspector panel (the selected joint, its morph weights; "
+                             "a model without joints: its morph weights)")
     return parser
 
 
@@ -99,12 +102,13 @@ def run(argv: list[str]) -> int:
     if args.screenshot:
         from game.app import screenshot
         screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip,
-                              args.crowd, select=args.select)
+                              args.crowd, select=args.select, inspector=args.inspector)
         return 0
     if not (args.info or args.export_poses):
         from game.io.load import check_readable
         check_readable(args.model)
-        return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select)
+        return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select,
+                           args.inspector)
     from game.io.load import load_model
     model = load_model(args.model)
     model.source = args.model
@@ -119,7 +123,7 @@ def run(argv: list[str]) -> int:
 
 
 def _run_window(model: str, clip, crowd: int = 1, crossfade: float = CROSSFADE_SECONDS,
-                select=None) -> int:
+                select=None, inspector: bool = False) -> int:
     hint = ("run it in a desktop session (or under Xvfb), or render offscreen with "
             "--screenshot OUT.png")
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
@@ -128,7 +132,7 @@ def _run_window(model: str, clip, crowd: int = 1, crossfade: float = CROSSFADE_S
         from game.app import window as app  # importing pyglet.window needs the display
     except Exception as exc:
         raise DisplayError("window", f"cannot open a window ({exc}); {hint}") from exc
-    return window_errors(app.run, model, clip, crowd, crossfade, select)
+    return window_errors(app.run, model, clip, crowd, crossfade, select, inspector)
 
 
 def window_errors(run, *args) -> int:

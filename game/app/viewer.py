@@ -104,8 +104,10 @@ def _start_yaw(model: Model, ui: ModelUi, positions: np.ndarray) -> float:
 class Viewer:
     def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1,
                  crossfade: float = CROSSFADE_SECONDS, select: str | None = None,
-                 kernels: str = "compiled"):
-        """``select``: a joint name to select (with inspector and trail) once loaded.
+                 kernels: str = "compiled", inspector: bool = False):
+        """``select``: a joint name to select (with inspector and trail) once loaded;
+        ``inspector``: show the inspector panel once loaded (the selected
+        joint's, or a model without joints' morph weights).
         ``kernels`` (KERNEL_MODES): "compiled" the characters always run the
         compiled kernels; "background" the numpy twins until the kernels,
         compiled in a child process from the first model shown on, are
@@ -116,6 +118,7 @@ class Viewer:
         self._trace = startup_trace.StartupTrace() if startup_trace.enabled() else None
         self.path = path
         self._select = select
+        self._inspector = inspector
         self.crowd_size = max(1, int(crowd))
         self.crowd: list[int] = []           # characters beyond the first
         # float32 poses: half the memory traffic
@@ -206,6 +209,9 @@ class Viewer:
         if self._select:                     # --select: for the model it was given with
             self.select_joint(self._select)
             self._select = None
+        if self._inspector:                  # --inspector: likewise, once
+            self.ui.inspector_shown = True
+            self._inspector = False
 
     def resize_crowd(self, count: int) -> None:
         """Have ``count`` characters of the model on a square grid, each with

@@ -308,3 +308,25 @@ def test_a_dropped_file_starts_fresh(viewer):
     viewer.tick(0.0)
     playback = viewer.playback()
     assert playback.seconds < 1.0 and playback.playing and not viewer.ui.user_selected
+
+
+CUBE = "glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf"
+
+
+def test_inspector_shows_the_morph_weights_of_a_model_without_joints():
+    """``--inspector``: the panel is shown once loaded; for the morph cube it is
+    its weights, which follow the clip as it plays (fixed steps, no clock)."""
+    v = Viewer(model_path(CUBE), synchronous=True, inspector=True)
+    try:
+        assert v.ui.inspector_shown and v.ui.selected_joint() == -1
+        playback = v.playback()
+        playback.playing, playback.seconds = False, 3.0
+        v.step_once(0.0)
+        lines = v.ui.panel_lines()
+        assert lines[0] == "AnimatedMorphCube.gltf  (no joints)" and lines[1] == "morphs    Cube: 2 targets"
+        weights = [float(line.split()[-1]) for line in lines[2:]]
+        group = playback.slot.group
+        assert weights == pytest.approx(group.weights[0].tolist(), abs=5e-4)
+        assert weights[1] > 0.8 > 0.2 > weights[0]             # at 3 s the second shape leads
+    finally:
+        v.close()
