@@ -385,6 +385,22 @@ def _data_texture() -> gl.GLuint:
     return texture
 
 
+def _upload_rows(texture, unit: int, current: tuple, size: tuple, internal, layout,
+                 data: np.ndarray) -> tuple:
+    """Bind ``texture`` on ``unit`` and write ``data`` (float32, C order) as
+    its ``size`` (width, height) texels: a new image when the size changed
+    from ``current``, else in place.  Returns the size now held."""
+    gl.glActiveTexture(gl.GL_TEXTURE0 + unit)
+    gl.glBindTexture(gl.GL_TEXTURE_2D, texture)
+    if size != current:
+        gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, internal, size[0], size[1], 0, layout, gl.GL_FLOAT,
+                        data.ctypes.data)
+    else:
+        gl.glTexSubImage2D(gl.GL_TEXTURE_2D, 0, 0, 0, size[0], size[1], layout, gl.GL_FLOAT,
+                           data.ctypes.data)
+    return size
+
+
 def _delete_texture(texture: gl.GLuint) -> gl.GLuint:
     if texture.value:
         gl.glDeleteTextures(1, ctypes.byref(texture))
@@ -410,15 +426,8 @@ class PaletteTexture:
             matrices = matrices[None]
         rows = np.ascontiguousarray(np.swapaxes(matrices, -1, -2)).reshape(len(matrices), -1, 4)
         size = (rows.shape[1], rows.shape[0])
-        gl.glActiveTexture(gl.GL_TEXTURE0)             # the palette's unit: never disturb unit 1
-        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
-        if size != self.size:
-            self.size = size
-            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGBA32F, size[0], size[1], 0, gl.GL_RGBA,
-                            gl.GL_FLOAT, rows.ctypes.data)
-        else:
-            gl.glTexSubImage2D(gl.GL_TEXTURE_2D, 0, 0, 0, size[0], size[1], gl.GL_RGBA, gl.GL_FLOAT,
-                               rows.ctypes.data)
+        # unit 0, the palette's: never disturb unit 1
+        self.size = _upload_rows(self.texture, 0, self.size, size, gl.GL_RGBA32F, gl.GL_RGBA, rows)
 
     def bind(self, unit: int = 0) -> None:
         gl.glActiveTexture(gl.GL_TEXTURE0 + unit)
@@ -501,15 +510,8 @@ class MorphWeights:
         most GL_MAX_TEXTURE_SIZE (draw in chunks); left bound to :attr:`UNIT`."""
         entries = np.ascontiguousarray(entries, np.float32)
         size = (entries.shape[1], entries.shape[0])
-        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
-        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
-        if size != self.size:
-            self.size = size
-            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RG32F, size[0], size[1], 0, gl.GL_RG,
-                            gl.GL_FLOAT, entries.ctypes.data)
-        else:
-            gl.glTexSubImage2D(gl.GL_TEXTURE_2D, 0, 0, 0, size[0], size[1], gl.GL_RG, gl.GL_FLOAT,
-                               entries.ctypes.data)
+        self.size = _upload_rows(self.texture, self.UNIT, self.size, size, gl.GL_RG32F, gl.GL_RG,
+                                 entries)
 
     def delete(self) -> None:
         self.texture = _delete_texture(self.texture)

@@ -35,28 +35,6 @@ REAL_FILES = [
 ]
 
 
-@pytest.fixture
-def cache_dir(tmp_path, monkeypatch):
-    folder = tmp_path / "cache"
-    monkeypatch.setenv("VIEWER_CACHE_DIR", str(folder))
-    monkeypatch.delenv("VIEWER_NO_CACHE", raising=False)
-    return folder
-
-
-@pytest.fixture
-def imports(monkeypatch):
-    """How many files were sent to the import worker (the real one runs)."""
-    sent = []
-    original = import_worker.ImportWorker.request
-
-    def counting(self, path):
-        sent.append(path)
-        return original(self, path)
-
-    monkeypatch.setattr(import_worker.ImportWorker, "request", counting)
-    return sent
-
-
 def real(models, name):
     return name if os.path.isabs(name) else os.path.join(models, name)
 

@@ -47,7 +47,6 @@ import pytest
 from game.analysis.info import describe
 from game.io.cache import store as model_cache
 from game.io.load import load_model
-from game.io.worker import process as import_worker
 
 import fbx_fixture
 from model_files import model_path
@@ -396,28 +395,6 @@ def test_fbx_clip_has_each_channels_weight_keys(fbx, each_library):
 
 
 # ---------------------------------------------------------------- the model cache
-
-@pytest.fixture
-def cache_dir(tmp_path, monkeypatch):
-    folder = tmp_path / "cache"
-    monkeypatch.setenv("VIEWER_CACHE_DIR", str(folder))
-    monkeypatch.delenv("VIEWER_NO_CACHE", raising=False)
-    return folder
-
-
-@pytest.fixture
-def imports(monkeypatch):
-    """The files sent to the import worker (the real one runs)."""
-    sent = []
-    original = import_worker.ImportWorker.request
-
-    def counting(self, path):
-        sent.append(path)
-        return original(self, path)
-
-    monkeypatch.setattr(import_worker.ImportWorker, "request", counting)
-    return sent
-
 
 def assert_same_array(a, b, where):
     assert (a.dtype, a.shape) == (b.dtype, b.shape), where

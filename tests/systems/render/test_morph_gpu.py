@@ -13,7 +13,6 @@ MORPH_TARGETS (meshes drawn unmorphed) is checked against weights 0.
 
 Needs a real GL context (the ``window`` fixture: pyglet headless through EGL).
 """
-import ctypes
 import dataclasses
 import os
 from types import SimpleNamespace
@@ -21,7 +20,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from test_render_offscreen import ROOT, _feedback_program, background_mask
+from feedback import capture, feedback_program
+from test_render_offscreen import ROOT, background_mask
 
 SIZE = (320, 240)
 FBX = os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx")
@@ -130,7 +130,7 @@ def feedback(group, mesh, width=None, morphed=True):
     from systems.render import gl_draw
     from systems.render.meshes import instance_matrices, instance_morphs, set_morphs
     source = gl_draw.shader_source("skinned", "vert", ("MORPH_TARGETS",) if morphed else ())
-    program = _feedback_program(source, ["gl_Position", "v_normal"])
+    program = feedback_program(source, ["gl_Position", "v_normal"])
     gl.glUseProgram(program)
     identity = (gl.GLfloat * 16)(*np.eye(4, dtype=np.float32).flatten())
     gl.glUniformMatrix4fv(gl.glGetUniformLocation(program, b"view_proj"), 1, gl.GL_FALSE, identity)
@@ -153,22 +153,7 @@ def feedback(group, mesh, width=None, morphed=True):
         morphs = instance_morphs(group, mesh, 0)
         set_morphs(uniforms, morph, morphs)
         weights_texture.upload(morphs)
-    instances, count = group.count, len(mesh.vertices)
-    out = gl.GLuint()
-    gl.glGenBuffers(1, ctypes.byref(out))
-    gl.glBindBuffer(gl.GL_TRANSFORM_FEEDBACK_BUFFER, out)
-    gl.glBufferData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, instances * count * 28, None, gl.GL_STATIC_READ)
-    gl.glBindBufferBase(gl.GL_TRANSFORM_FEEDBACK_BUFFER, 0, out)
-    gl.glEnable(gl.GL_RASTERIZER_DISCARD)
-    buffer.vao.bind()
-    gl.glBeginTransformFeedback(gl.GL_POINTS)
-    gl.glDrawArraysInstanced(gl.GL_POINTS, 0, count, instances)
-    gl.glEndTransformFeedback()
-    gl.glBindVertexArray(0)
-    gl.glDisable(gl.GL_RASTERIZER_DISCARD)
-    result = np.empty((instances, count, 7), np.float32)
-    gl.glGetBufferSubData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, 0, result.nbytes, result.ctypes.data)
-    gl.glDeleteBuffers(1, ctypes.byref(out))
+    result = capture(buffer, len(mesh.vertices), group.count, 7)
     buffer.delete()
     palette.delete()
     weights_texture.delete()

@@ -10,6 +10,8 @@ import sys
 import numpy as np
 import pytest
 
+from feedback import capture, feedback_program
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 BOXING = os.path.join(ROOT, "assets", "models", "Boxing_Toes.bvh")
 SIZE = (320, 240)
@@ -185,32 +187,6 @@ def test_gpu_skinning_covers_the_cpu_reference(window, models, name, seconds):
         viewer.close()
 
 
-def _feedback_program(source: str, varyings: list[str]):
-    """The viewer's vertex shader linked for transform feedback (raw GL:
-    pyglet's ShaderProgram cannot declare feedback varyings before linking)."""
-    import ctypes
-
-    from pyglet import gl
-    shader = gl.glCreateShader(gl.GL_VERTEX_SHADER)
-    text = source.encode()
-    buffer = ctypes.create_string_buffer(text)
-    pointer = ctypes.cast(ctypes.pointer(ctypes.pointer(buffer)), ctypes.POINTER(ctypes.POINTER(gl.GLchar)))
-    gl.glShaderSource(shader, 1, pointer, None)
-    gl.glCompileShader(shader)
-    status = gl.GLint()
-    gl.glGetShaderiv(shader, gl.GL_COMPILE_STATUS, ctypes.byref(status))
-    assert status.value, "the skinning shader does not compile"
-    program = gl.glCreateProgram()
-    gl.glAttachShader(program, shader)
-    names = [ctypes.create_string_buffer(v.encode()) for v in varyings]
-    array = (ctypes.POINTER(gl.GLchar) * len(names))(*[ctypes.cast(n, ctypes.POINTER(gl.GLchar)) for n in names])
-    gl.glTransformFeedbackVaryings(program, len(names), array, gl.GL_INTERLEAVED_ATTRIBS)
-    gl.glLinkProgram(program)
-    gl.glGetProgramiv(program, gl.GL_LINK_STATUS, ctypes.byref(status))
-    assert status.value, "the skinning shader does not link for transform feedback"
-    return program
-
-
 @pytest.mark.parametrize("name, seconds", [("X/BCN_Epileptic.X", 1.3), ("FBX/animation_with_skeleton.fbx", 0.5)])
 def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, seconds):
     """Transform feedback reads back the vertex shader's skinned positions
@@ -218,7 +194,6 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
     characters at different times in one instanced draw (all palettes in
     one texture, a row each) and every instance equals the CPU reference
     for its own pose to float32 precision."""
-    import ctypes
     from types import SimpleNamespace
 
     from pyglet import gl
@@ -239,7 +214,7 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
         world.close()
     window.switch_to()
     with open(os.path.join(ROOT, "assets", "shaders", "skinned.vert")) as handle:
-        program = _feedback_program(handle.read(), ["gl_Position"])
+        program = feedback_program(handle.read(), ["gl_Position"])
     gl.glUseProgram(program)
     location = lambda n: gl.glGetUniformLocation(program, n.encode())
     identity = (gl.GLfloat * 16)(*np.eye(4, dtype=np.float32).flatten())
@@ -257,22 +232,7 @@ def test_gpu_skinned_positions_match_the_cpu_reference(window, models, name, sec
         palette.bind(0)
         buffer = gl_draw.MeshBuffer(SimpleNamespace(id=program), mesh.vertices, mesh.normals,
                                     joints, weights, mesh.faces)
-        count = len(mesh.vertices)
-        out = gl.GLuint()
-        gl.glGenBuffers(1, ctypes.byref(out))
-        gl.glBindBuffer(gl.GL_TRANSFORM_FEEDBACK_BUFFER, out)
-        gl.glBufferData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, instances * count * 16, None, gl.GL_STATIC_READ)
-        gl.glBindBufferBase(gl.GL_TRANSFORM_FEEDBACK_BUFFER, 0, out)
-        gl.glEnable(gl.GL_RASTERIZER_DISCARD)
-        buffer.vao.bind()
-        gl.glBeginTransformFeedback(gl.GL_POINTS)
-        gl.glDrawArraysInstanced(gl.GL_POINTS, 0, count, instances)
-        gl.glEndTransformFeedback()
-        gl.glBindVertexArray(0)
-        gl.glDisable(gl.GL_RASTERIZER_DISCARD)
-        result = np.empty((instances, count, 4), np.float32)
-        gl.glGetBufferSubData(gl.GL_TRANSFORM_FEEDBACK_BUFFER, 0, result.nbytes, result.ctypes.data)
-        gl.glDeleteBuffers(1, ctypes.byref(out))
+        result = capture(buffer, len(mesh.vertices), instances, 4)
         buffer.delete()
         for k in range(instances):
             cpu, _ = skinning.skin_cpu(mesh, matrices[k], joints, weights)
