@@ -169,6 +169,22 @@ def static_tip_scene() -> Scene:
 # ----------------------------------------------------------------------------
 # writer
 
+def _stack_and_layer(scene, stack_id: int, layer_id: int, objects: list, connections: list) -> None:
+    """The take (AnimationStack, its start and stop) and its one base layer."""
+    objects.append(
+        f'\tAnimationStack: {stack_id}, "AnimStack::{scene.stack_name}", "" {{\n'
+        f'\t\tProperties70:  {{\n'
+        f'\t\t\tP: "LocalStart", "KTime", "Time", "",{_ticks(scene.local_start)}\n'
+        f'\t\t\tP: "LocalStop", "KTime", "Time", "",{_ticks(scene.local_stop)}\n'
+        f'\t\t\tP: "ReferenceStart", "KTime", "Time", "",{_ticks(scene.local_start)}\n'
+        f'\t\t\tP: "ReferenceStop", "KTime", "Time", "",{_ticks(scene.local_stop)}\n'
+        f'\t\t}}\n'
+        f'\t}}\n')
+    objects.append(f'\tAnimationLayer: {layer_id}, "AnimLayer::BaseLayer", "" {{\n\t}}\n')
+    connections.append(f'\t;AnimLayer::BaseLayer, AnimStack::{scene.stack_name}\n'
+                       f'\tC: "OO",{layer_id},{stack_id}\n')
+
+
 def _ticks(seconds: float) -> int:
     return int(round(seconds * FBX_TICKS_PER_SECOND))
 
@@ -233,18 +249,7 @@ def write_pivot_fbx(path, scene: Scene | None = None) -> Scene:
         connections.append(f'\t;NodeAttribute::{n.name}, Model::{n.name}\n'
                            f'\tC: "OO",{attr_id[n.name]},{model_id[n.name]}\n')
 
-    objects.append(
-        f'\tAnimationStack: {stack_id}, "AnimStack::{scene.stack_name}", "" {{\n'
-        f'\t\tProperties70:  {{\n'
-        f'\t\t\tP: "LocalStart", "KTime", "Time", "",{_ticks(scene.local_start)}\n'
-        f'\t\t\tP: "LocalStop", "KTime", "Time", "",{_ticks(scene.local_stop)}\n'
-        f'\t\t\tP: "ReferenceStart", "KTime", "Time", "",{_ticks(scene.local_start)}\n'
-        f'\t\t\tP: "ReferenceStop", "KTime", "Time", "",{_ticks(scene.local_stop)}\n'
-        f'\t\t}}\n'
-        f'\t}}\n')
-    objects.append(f'\tAnimationLayer: {layer_id}, "AnimLayer::BaseLayer", "" {{\n\t}}\n')
-    connections.append(f'\t;AnimLayer::BaseLayer, AnimStack::{scene.stack_name}\n'
-                       f'\tC: "OO",{layer_id},{stack_id}\n')
+    _stack_and_layer(scene, stack_id, layer_id, objects, connections)
 
     curve_count = 0
     for n in scene.nodes:
@@ -723,18 +728,7 @@ def write_blendshape_fbx(path, scene: MorphScene | None = None) -> MorphScene:
         connections.append(f'\t;SubDeformer::Bone, Deformer::Skin\n\tC: "OO",{cluster},{skin}\n')
         connections.append(f'\t;Model::Bone, SubDeformer::Bone\n\tC: "OO",{bone},{cluster}\n')
 
-    objects.append(
-        f'\tAnimationStack: {stack_id}, "AnimStack::{scene.stack_name}", "" {{\n'
-        f'\t\tProperties70:  {{\n'
-        f'\t\t\tP: "LocalStart", "KTime", "Time", "",{_ticks(scene.local_start)}\n'
-        f'\t\t\tP: "LocalStop", "KTime", "Time", "",{_ticks(scene.local_stop)}\n'
-        f'\t\t\tP: "ReferenceStart", "KTime", "Time", "",{_ticks(scene.local_start)}\n'
-        f'\t\t\tP: "ReferenceStop", "KTime", "Time", "",{_ticks(scene.local_stop)}\n'
-        f'\t\t}}\n'
-        f'\t}}\n')
-    objects.append(f'\tAnimationLayer: {layer_id}, "AnimLayer::BaseLayer", "" {{\n\t}}\n')
-    connections.append(f'\t;AnimLayer::BaseLayer, AnimStack::{scene.stack_name}\n'
-                       f'\tC: "OO",{layer_id},{stack_id}\n')
+    _stack_and_layer(scene, stack_id, layer_id, objects, connections)
     for shape, channel in zip(scene.shapes, channel_ids):
         if not shape.keys:
             continue
