@@ -160,7 +160,7 @@ def test_gltf_clip_has_the_samplers_weight_keys(cube):
     assert w.values.shape == (254, 1)
     # assimp clamps negative weights to 0 (the file has one, -1.5e-7) and gives times as
     # float32(t) * 1000: the loader takes the sampler's keys from the file itself
-    # (game/io/scene/gltf_weights.py), so both are the file's
+    # (game/io/scene/gltf_samplers.py), so both are the file's
     assert (weights < 0).sum() == 1
     for slot in (0, 1):
         track = w.track(slot)

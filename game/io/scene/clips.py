@@ -50,7 +50,8 @@ def build_clip(raw: dict, node_to_joint: dict, meshes: list, warnings: list[str]
     tps = raw["tps"]
     label = f"clip '{raw['name']}'"
     by_joint = {node_to_joint[node]: keys for node, keys in raw["channels"].items()}
-    sets = [_pack_kind(by_joint, kind, width, tps) for kind, width in enumerate((3, 4, 3))]
+    overrides = {node_to_joint[node]: kinds for node, kinds in raw.get("overrides", {}).items()}
+    sets = [_pack_kind(by_joint, kind, width, tps, overrides) for kind, width in enumerate((3, 4, 3))]
     sets[2] = _uniform_scale(sets[2], label, warnings)
     return Clip(name=raw["name"], duration=raw["duration_ticks"] / tps, ticks_per_second=tps,
                 ticks_per_second_defaulted=raw["defaulted"],
@@ -58,14 +59,19 @@ def build_clip(raw: dict, node_to_joint: dict, meshes: list, warnings: list[str]
                 weights=morphs.build_weights(raw["morphs"], meshes, tps, label, warnings))
 
 
-def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float) -> TrackSet:
+def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float,
+               overrides: dict | None = None) -> TrackSet:
     """Copy one kind of keys of every channel (joint order) straight into a TrackSet.
 
     Times become seconds (ticks / tps); values float64 (rotations w, x, y, z).
+    ``overrides[joint][kind]``: (seconds, values) that replace a channel's
+    keys (the file's own samplers, :mod:`game.io.scene.gltf_samplers`).
     """
     present = [(joint, keys[kind]) for joint, keys in sorted(raw_channels.items()) if keys[kind][1]]
     if not present:
         return TrackSet.empty(1 if kind == 2 else width)
+    if any(kind in (overrides or {}).get(joint, {}) for joint, _ in present):
+        return _pack_overridden(present, kind, width, tps, overrides)
     counts = np.array([keys[1] for _, keys in present], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(counts)])
     stride = present[0][1][2]
@@ -75,6 +81,22 @@ def _pack_kind(raw_channels: dict, kind: int, width: int, tps: float) -> TrackSe
     times /= tps
     return TrackSet(joints=np.array([j for j, _ in present], dtype=np.int32), offsets=offsets,
                     times=times, values=values)
+
+
+def _pack_overridden(present: list, kind: int, width: int, tps: float, overrides: dict) -> TrackSet:
+    """:func:`_pack_kind` channel by channel, some keys replaced."""
+    times, values = [], []
+    for joint, (pointer, count, stride) in present:
+        replaced = overrides.get(joint, {}).get(kind)
+        if replaced is None:
+            t, v = abi.gather_keys([(ctypes.cast(pointer, ctypes.c_void_p).value, count)], stride, width)
+            replaced = (t / tps, v)
+        times.append(np.asarray(replaced[0], np.float64))
+        values.append(np.asarray(replaced[1], np.float64).reshape(len(replaced[0]), width))
+    counts = np.array([len(t) for t in times], np.int64)
+    return TrackSet(joints=np.array([j for j, _ in present], dtype=np.int32),
+                    offsets=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+                    times=np.concatenate(times), values=np.concatenate(values))
 
 
 def _uniform_scale(tracks: TrackSet, label: str, warnings: list[str]) -> TrackSet:
