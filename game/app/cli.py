@@ -3,6 +3,13 @@
 Every failure the user can cause ends as one line on stderr and a non-zero
 exit: 2 for bad arguments, 1 for a file or model problem.  Nothing here
 imports GL; ``--info`` imports neither GL nor the compiled kernels.
+
+``A --compare B --json`` prints the A/B comparison report of
+:mod:`game.analysis.compare` (``--times`` or ``--fps``, ``--align``,
+``--clip`` for A, ``--clip-b`` for B).  ``--compare B`` without ``--json``
+is the window's: its options are checked the same way, then the window
+(or ``--screenshot``) opens A as it would without them; it does not read B
+or show the comparison yet.
 """
 from __future__ import annotations
 
@@ -16,6 +23,7 @@ from game.core.errors import DisplayError, ViewerError
 
 HERE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DEFAULT_MODEL = os.path.join(HERE, "assets", "models", "Boxing_Toes.bvh")
+COMPARE_ALIGNS = ("none", "root", "rigid")     # game.analysis.compare.ALIGNS (not imported here: startup)
 
 
 class UsageError(Exception):
@@ -36,7 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="print the joint tree, clips, meshes and warnings, then exit")
     parser.add_argument("--export-poses", metavar="OUT.json",
                         help="write world poses at --times as JSON ('-' for stdout), then exit")
-    parser.add_argument("--times", help="comma-separated seconds for --export-poses, e.g. 0,0.5,1.25")
+    parser.add_argument("--times", help="comma-separated seconds for --export-poses or --compare, "
+                                        "e.g. 0,0.5,1.25")
     parser.add_argument("--vertices", action="store_true",
                         help="with --export-poses: also every mesh's morph weights and its morphed, "
                              "skinned world-space vertices and normals")
@@ -56,6 +65,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--inspector", action="store_true",
                         help="show the inspector panel (the selected joint, its morph weights; "
                              "a model without joints: its morph weights)")
+    parser.add_argument("--compare", metavar="B",
+                        help="compare the model with model B (joints matched by name); with --json: "
+                             "print the report (matched joints, errors per time and joint), then exit")
+    parser.add_argument("--json", action="store_true",
+                        help="with --compare: print the comparison report as JSON to stdout")
+    parser.add_argument("--fps", type=float, metavar="N",
+                        help="with --compare: compare every 1/N s of the shorter clip "
+                             "(default: every frame of the model's clip); or give --times")
+    parser.add_argument("--align", choices=COMPARE_ALIGNS,
+                        help="with --compare: align B onto the model at each time first: none "
+                             "(default), root (translate B's root joint onto the model's) or rigid "
+                             "(best rotation and translation of all matched joints)")
+    parser.add_argument("--clip-b", metavar="NAME|INDEX",
+                        help="with --compare: B's clip, by name or index (default: its first)")
     return parser
 
 
@@ -85,10 +108,11 @@ def run(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot)) > 1:
         raise UsageError("use only one of --info, --export-poses and --screenshot")
+    compare_times = check_compare_args(args)
     if args.export_poses:
         times = parse_times(args.times)
-    elif args.times is not None:
-        raise UsageError("--times is only used with --export-poses")
+    elif args.times is not None and not args.compare:
+        raise UsageError("--times is only used with --export-poses or --compare")
     if args.vertices and not args.export_poses:
         raise UsageError("--vertices is only used with --export-poses")
     if not 1 <= args.crowd <= 100_000:
@@ -104,7 +128,7 @@ def run(argv: list[str]) -> int:
         screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip,
                               args.crowd, select=args.select, inspector=args.inspector)
         return 0
-    if not (args.info or args.export_poses):
+    if not (args.info or args.export_poses or args.json):      # --compare without --json too
         from game.io.load import check_readable
         check_readable(args.model)
         return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select,
@@ -113,12 +137,54 @@ def run(argv: list[str]) -> int:
     model = load_model(args.model)
     model.source = args.model
     clip = model.find_clip(args.clip)
+    if args.json:
+        return run_compare(model, clip, args, compare_times)
     if args.export_poses:
         from game.analysis import pose_export
         pose_export.write_json(pose_export.export_poses(model, clip, times, args.vertices), args.export_poses)
         return 0
     from game.analysis.info import describe
     sys.stdout.write(describe(model))
+    return 0
+
+
+def check_compare_args(args) -> list[float] | None:
+    """Check the --compare options together; the explicit ``--times`` for
+    --compare (None: ``--fps`` or the default).  Raises UsageError."""
+    if not args.compare:
+        for given, name in ((args.json, "--json"), (args.fps is not None, "--fps"),
+                            (args.align is not None, "--align"), (args.clip_b is not None, "--clip-b")):
+            if given:
+                raise UsageError(f"{name} is only used with --compare, e.g. "
+                                 f"main.py A.bvh --compare B.bvh --json")
+        return None
+    if args.info or args.export_poses:
+        raise UsageError("--compare is not used with --info or --export-poses")
+    if args.json and args.screenshot:
+        raise UsageError("use only one of --compare --json and --screenshot")
+    if args.times is not None and args.fps is not None:
+        raise UsageError("give --times or --fps, not both")
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
+        raise UsageError(f"--fps must be a positive number of samples per second, not {args.fps:g}")
+    return parse_times(args.times) if args.times is not None else None
+
+
+def run_compare(model, clip: int, args, times: list[float] | None) -> int:
+    """``A --compare B --json``: load B, print the report of
+    :mod:`game.analysis.compare` as one JSON line on stdout."""
+    import json
+
+    from game.analysis import compare
+    from game.io.load import load_model
+    other = load_model(args.compare)
+    other.source = args.compare
+    clip_b = other.find_clip(args.clip_b)
+    try:
+        seconds = compare.comparison_times(model, clip, other, clip_b, times, args.fps)
+    except ValueError as exc:
+        raise UsageError(f"--fps: {exc}") from None
+    report = compare.compare(model, clip, other, clip_b, seconds, args.align or "none")
+    print(json.dumps(compare.report_json(report)))
     return 0
 
 

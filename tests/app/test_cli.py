@@ -228,3 +228,154 @@ def test_crossfade_must_be_a_sane_number():
     result = run(os.path.join(os.path.dirname(__file__), "..", "..", "assets", "models", "01_01.bvh"),
                  "--crossfade", "-1", "--info")
     assert result.returncode == 2 and "--crossfade" in result.stderr
+
+
+# --- --compare (issue 14): A/B comparison report -----------------------------------------------
+
+ASSET_BVH = os.path.join(ROOT, "assets", "models", "01_01.bvh")
+FRAME_SECONDS = 0.0083333          # 01_01.bvh's Frame Time
+
+
+def edited_bvh(path, edit):
+    """A copy of 01_01.bvh with ``edit(columns, frames)`` applied to its
+    motion; ``columns[joint][channel]`` is a channel's column of a frame row."""
+    with open(ASSET_BVH) as handle:
+        lines = handle.read().splitlines()
+    motion = lines.index("MOTION")
+    columns, column, joint = {}, 0, None
+    for line in lines[:motion]:
+        words = line.split()
+        if words[:1] and words[0] in ("ROOT", "JOINT"):
+            joint = words[1]
+        elif words[:1] == ["CHANNELS"]:
+            columns[joint] = {name: column + k for k, name in enumerate(words[2:])}
+            column += int(words[1])
+    frames = np.array([[float(v) for v in line.split()] for line in lines[motion + 3:] if line.strip()])
+    edit(columns, frames)
+    body = [" ".join(f"{v:.6f}" for v in row) for row in frames]
+    path.write_text("\n".join(lines[:motion + 3] + body) + "\n")
+    return str(path)
+
+
+def turned_toe(tmp_path, frame=500, degrees=30.0):
+    def edit(columns, frames):
+        frames[frame, columns["LeftToeBase"]["Xrotation"]] += degrees
+    return edited_bvh(tmp_path / "toe.bvh", edit)
+
+
+def compare_json(*args):
+    result = run(*args)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""
+    return json.loads(result.stdout)
+
+
+def test_compare_json_finds_the_changed_key(tmp_path):
+    """LeftToeBase's Xrotation (innermost of Z Y X) +30 deg at frame 500:
+    its end site (offset (0, 0, 1.18966)) moves 2 sin(15 deg) 1.18966 then, nothing else moves."""
+    data = compare_json(ASSET_BVH, "--compare", turned_toe(tmp_path), "--json")
+    assert (data["a"], data["b"], data["clip_a"], data["clip_b"]) == ("01_01.bvh", "toe.bvh", "Motion", "Motion")
+    assert data["align"] == "none" and data["align_root"] is None
+    assert len(data["times"]) == 2752 and data["times"][1] == pytest.approx(FRAME_SECONDS)   # every frame
+    assert len(data["matched"]) == 38 and data["matched"][0] == ["Hips", "Hips"]
+    assert data["unmatched_a"] == [] and data["unmatched_b"] == []
+    assert data["max_error"] == pytest.approx(2 * np.sin(np.radians(15)) * 1.18966, abs=1e-4)
+    assert data["max_joint"] == "EndSite_LeftToeBase"
+    assert data["max_time"] == pytest.approx(500 * FRAME_SECONDS)
+    assert data["median_error"] == 0.0 and data["median_error_relative"] == 0.0
+    assert 50 < data["skeleton_size"] < 100
+    assert data["max_error_relative"] == pytest.approx(data["max_error"] / data["skeleton_size"])
+    strip = np.array(data["per_time_max"])
+    assert len(strip) == 2752 and np.flatnonzero(strip > 1e-9).tolist() == [500]
+    assert len(data["per_joint_max"]) == 38
+    assert [j for j, e in data["per_joint_max"].items() if e > 1e-9] == ["EndSite_LeftToeBase"]
+
+
+def test_compare_json_times_fps_align_and_clips(tmp_path):
+    def shift(columns, frames):
+        frames[:, [columns["Hips"][c] for c in ("Xposition", "Yposition", "Zposition")]] += [10.0, -5.0, 3.0]
+
+    shifted = edited_bvh(tmp_path / "shifted.bvh", shift)
+    by_fps = compare_json(ASSET_BVH, "--compare", shifted, "--json", "--fps", "10")
+    assert len(by_fps["times"]) == 230 and by_fps["times"][-1] == pytest.approx(22.9)
+    assert by_fps["max_error"] == pytest.approx(np.sqrt(134.0), abs=1e-4)
+    assert by_fps["median_error"] == pytest.approx(np.sqrt(134.0), abs=1e-4)
+    rooted = compare_json(ASSET_BVH, "--compare", shifted, "--json", "--times", "0,1,-2,99",
+                          "--align", "root", "--clip", "0", "--clip-b", "Motion")
+    assert rooted["times"] == pytest.approx([0.0, 1.0, 0.0, 22.924909])        # clamped
+    assert rooted["align"] == "root" and rooted["align_root"] == ["Hips", "Hips"]
+    assert rooted["max_error"] < 1e-5
+    rigid = compare_json(ASSET_BVH, "--compare", shifted, "--json", "--times", "3", "--align", "rigid")
+    assert rigid["max_error"] < 1e-5
+
+
+def test_compare_json_matches_mixamo_names(tmp_path):
+    with open(ASSET_BVH) as handle:
+        text = handle.read()
+    renamed = tmp_path / "mixamo.bvh"
+    renamed.write_text(text.replace("JOINT ", "JOINT mixamorig:").replace("ROOT ", "ROOT mixamorig:"))
+    data = compare_json(ASSET_BVH, "--compare", str(renamed), "--json", "--times", "0,2")
+    assert len(data["matched"]) == 38 and data["unmatched_a"] == data["unmatched_b"] == []
+    assert ["LeftHand", "mixamorig:LeftHand"] in data["matched"]
+    assert data["max_error"] == 0.0
+
+
+@pytest.mark.parametrize("args, status, message", [
+    (["--compare", "{t}/nothere.bvh", "--json"], 1, "nothere.bvh: no such file"),
+    (["--compare", "/etc/hostname", "--json"], 1, "/etc/hostname: not a model assimp can read"),
+    (["--compare", "{fbx}", "--json"], 1, "01_01.bvh: no joint matches a joint of {fbx}"),
+    (["--compare", "{a}", "--json", "--fps", "0"], 2, "--fps must be a positive number"),
+    (["--compare", "{a}", "--json", "--fps", "-2"], 2, "--fps must be a positive number"),
+    (["--compare", "{a}", "--json", "--fps", "nan"], 2, "--fps must be a positive number"),
+    (["--compare", "{a}", "--json", "--fps", "1e6"], 2, "at most 100000"),
+    (["--compare", "{a}", "--json", "--fps", "2", "--times", "1"], 2, "give --times or --fps, not both"),
+    (["--compare", "{a}", "--json", "--times", "0,x"], 2, "--times: '0,x' is not"),
+    (["--compare", "{a}", "--json", "--align", "sideways"], 2, "argument --align: invalid choice"),
+    (["--compare", "{a}", "--json", "--clip-b", "Dance"], 1, "{a}: has no clip 'Dance'"),
+    (["--compare", "{a}", "--info"], 2, "--compare is not used with --info or --export-poses"),
+    (["--compare", "{a}", "--json", "--screenshot", "{t}/x.png"], 2, "use only one of --compare --json"),
+    (["--json"], 2, "--json is only used with --compare"),
+    (["--fps", "10"], 2, "--fps is only used with --compare"),
+    (["--align", "root"], 2, "--align is only used with --compare"),
+    (["--clip-b", "0"], 2, "--clip-b is only used with --compare"),
+])
+def test_compare_errors_are_one_line(tmp_path, args, status, message):
+    fbx = os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx")
+    if "/etc/hostname" in args and not os.path.exists("/etc/hostname"):
+        pytest.skip("no /etc/hostname on this machine")
+
+    def fill(text):
+        return text.replace("{t}", str(tmp_path)).replace("{a}", ASSET_BVH).replace("{fbx}", fbx)
+
+    result = run(ASSET_BVH, *[fill(a) for a in args])
+    assert result.returncode == status, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and fill(message) in lines[0], result.stderr
+    assert "Traceback" not in result.stderr and result.stdout == ""
+
+
+def test_compare_without_json_goes_to_the_window_unchanged():
+    """The window does not show the comparison yet: it opens A as it would
+    without --compare (here: no display), B is not read."""
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), ASSET_BVH, "--compare",
+                             "/nonexistent/b.bvh", "--align", "rigid"],
+                            capture_output=True, text=True, timeout=60, env=env)
+    assert result.returncode == 1
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot open a window: no display" in lines[0]
+
+
+def test_compare_json_imports_no_gl():
+    code = ("import sys; sys.argv=['main.py', %r, '--compare', %r, '--json', '--times', '0'];"
+            "sys.path.insert(0, %r); from game.app.cli import main; main();"
+            "bad=[m for m in sys.modules if m.startswith(('pyglet','OpenGL'))];"
+            "print('IMPORTED', bad)") % (ASSET_BVH, ASSET_BVH, ROOT)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert "IMPORTED []" in result.stdout, result.stdout + result.stderr
+
+
+def test_the_align_choices_are_the_comparisons():
+    from game.analysis import compare
+    from game.app import cli
+    assert cli.COMPARE_ALIGNS == compare.ALIGNS
