@@ -1,4 +1,4 @@
-"""Benchmarks: ``python -m game.bench {load,reopen,update,crowd,render,startup} ...``.
+"""Benchmarks: ``python -m game.bench {load,reopen,update,crowd,render,startup,record} ...``.
 
 Each prints its command and its figures beside the baselines, measured in
 the same run:
@@ -9,6 +9,7 @@ update  animation + propagation, 1 and 1000 characters (game/bench/crowd.py)
 crowd   N characters; --table for N = 1 ... 10000, --json for one object (game/bench/crowd.py)
 render  frame time of a crowd under this machine's OpenGL, offscreen (game/bench/render.py)
 startup the real window's start, numba's cache empty and warm, vs the old start (game/bench/startup.py)
+record  --record's speed against real time, PNG and MP4, and where a frame's time goes (game/bench/record.py)
 """
 import argparse
 import os
@@ -24,6 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m game.bench")
     sub = parser.add_subparsers(dest="what", required=True)
     sub.add_parser("reopen", add_help=False)          # its own options: game/bench/reopen.py
+    sub.add_parser("record", add_help=False)          # its own options: game/bench/record.py
     for name, frames in (("load", None), ("update", 50), ("crowd", 50), ("render", 15)):
         command = sub.add_parser(name)
         command.add_argument("file", nargs="?", default=DEFAULT_FILE)
@@ -47,6 +49,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str]) -> int:
     if argv[:1] == ["reopen"]:
         return reopen.main(argv[1:])
+    if argv[:1] == ["record"]:                        # its own options: game/bench/record.py
+        from game.bench import record
+        return record.main(argv[1:])
     args = build_parser().parse_args(argv)
     command = "python -m game.bench " + " ".join(argv)
     if args.what == "load":
