@@ -56,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--crowd", type=int, default=1, metavar="N",
                         help="N characters of the model on a grid, each at its own phase and speed")
     parser.add_argument("--size", default="1280x720", metavar="WxH",
-                        help="image size for --screenshot (default 1280x720)")
+                        help="image size for --screenshot and --record (default 1280x720)")
     parser.add_argument("--crossfade", type=float, default=CROSSFADE_SECONDS, metavar="SECONDS",
                         help=f"blend time when switching clips (default {CROSSFADE_SECONDS:g}; "
                              "0 cuts; O cycles it)")
@@ -71,8 +71,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--json", action="store_true",
                         help="with --compare: print the comparison report as JSON to stdout")
     parser.add_argument("--fps", type=float, metavar="N",
-                        help="with --compare: compare every 1/N s of the shorter clip "
-                             "(default: every frame of the model's clip); or give --times")
+                        help="with --record: frames per second (default 30); with --compare: "
+                             "compare every 1/N s of the shorter clip (default: every frame of the "
+                             "model's clip), or give --times")
+    parser.add_argument("--record", metavar="OUT",
+                        help="render the clip offscreen on a fixed time step to OUT.mp4, OUT.gif or "
+                             "a PNG sequence OUT_%%04d.png (--fps, --from, --to, --size), then exit")
+    parser.add_argument("--from", dest="start", type=float, metavar="T",
+                        help="with --record: first frame's time in seconds (default 0)")
+    parser.add_argument("--to", dest="end", type=float, metavar="T",
+                        help="with --record: last time in seconds (default: the clip's end)")
     parser.add_argument("--align", choices=COMPARE_ALIGNS,
                         help="with --compare: align B onto the model at each time first: none "
                              "(default), root (translate B's root joint onto the model's) or rigid "
@@ -106,8 +114,9 @@ def parse_times(text: str | None) -> list[float]:
 
 def run(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
-    if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot)) > 1:
-        raise UsageError("use only one of --info, --export-poses and --screenshot")
+    if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot, args.record)) > 1:
+        raise UsageError("use only one of --info, --export-poses, --screenshot and --record")
+    check_record_args(args)
     compare_times = check_compare_args(args)
     if args.export_poses:
         times = parse_times(args.times)
@@ -123,12 +132,18 @@ def run(argv: list[str]) -> int:
         raise UsageError("--crossfade must be between 0 and 10 seconds")
     from game.io.worker import process as import_worker
     import_worker.prestart()          # its start-up overlaps with ours
+    if args.record:
+        from game.app import record
+        record.record(args.model, args.record, (args.fps if args.fps is not None else record.DEFAULT_FPS), args.start, args.end,
+                      parse_size(args.size), args.clip, args.crowd, select=args.select,
+                      inspector=args.inspector, progress=record.terminal_progress())
+        return 0
     if args.screenshot:
         from game.app import screenshot
         screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip,
                               args.crowd, select=args.select, inspector=args.inspector)
         return 0
-    if not (args.info or args.export_poses or args.json):      # --compare without --json too
+    if not (args.info or args.export_poses or args.json):
         from game.io.load import check_readable
         check_readable(args.model)
         return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select,
@@ -148,11 +163,28 @@ def run(argv: list[str]) -> int:
     return 0
 
 
+def check_record_args(args) -> None:
+    """Check the --record options (before anything is loaded).  Raises UsageError."""
+    if not args.record:
+        for given, name in ((args.start is not None, "--from"), (args.end is not None, "--to")):
+            if given:
+                raise UsageError(f"{name} is only used with --record, e.g. main.py --record out.mp4 "
+                                 "--from 1 --to 3")
+        return
+    if args.compare:
+        raise UsageError("--record with --compare: the comparison is not drawn yet (use --compare B --json)")
+    from game.app import record
+    try:
+        record.check_range((args.fps if args.fps is not None else record.DEFAULT_FPS), args.start, args.end)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def check_compare_args(args) -> list[float] | None:
     """Check the --compare options together; the explicit ``--times`` for
     --compare (None: ``--fps`` or the default).  Raises UsageError."""
     if not args.compare:
-        for given, name in ((args.json, "--json"), (args.fps is not None, "--fps"),
+        for given, name in ((args.json, "--json"), (args.fps is not None and not args.record, "--fps"),
                             (args.align is not None, "--align"), (args.clip_b is not None, "--clip-b")):
             if given:
                 raise UsageError(f"{name} is only used with --compare, e.g. "
@@ -160,6 +192,8 @@ def check_compare_args(args) -> list[float] | None:
         return None
     if args.info or args.export_poses:
         raise UsageError("--compare is not used with --info or --export-poses")
+    if not args.json:
+        raise UsageError("--compare is not shown in the window yet: add --json for the report")
     if args.json and args.screenshot:
         raise UsageError("use only one of --compare --json and --screenshot")
     if args.times is not None and args.fps is not None:

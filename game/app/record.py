@@ -51,6 +51,7 @@ import numpy as np
 
 from game.core.errors import OutputError
 
+DEFAULT_FPS = 30.0
 MAX_FPS = 240.0
 GIF_MAX_FPS = 50.0             # GIF delays are hundredths; players slow down those under 0.02 s
 EPSILON_FRAMES = 1e-6          # a range this close below a whole number of frames has that frame
@@ -575,7 +576,7 @@ def _sample(times: np.ndarray, count: int) -> np.ndarray:
     return times[np.linspace(0, len(times) - 1, count).round().astype(int)]
 
 
-def record(path: str, out: str, fps: float = 30.0, start: float | None = 0.0,
+def record(path: str, out: str, fps: float = DEFAULT_FPS, start: float | None = 0.0,
            end: float | None = None, size: tuple[int, int] = (1280, 720), clip_key=None,
            crowd: int = 1, select: str | None = None, inspector: bool = False, progress=None,
            shown_playing: bool = True, **viewer_options) -> int:

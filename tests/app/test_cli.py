@@ -354,16 +354,40 @@ def test_compare_errors_are_one_line(tmp_path, args, status, message):
     assert "Traceback" not in result.stderr and result.stdout == ""
 
 
-def test_compare_without_json_goes_to_the_window_unchanged():
-    """The window does not show the comparison yet: it opens A as it would
-    without --compare (here: no display), B is not read."""
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+def test_compare_without_json_is_not_in_the_window_yet():
+    """The window does not show the comparison yet: one clear usage line, B not read."""
     result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), ASSET_BVH, "--compare",
                              "/nonexistent/b.bvh", "--align", "rigid"],
-                            capture_output=True, text=True, timeout=60, env=env)
-    assert result.returncode == 1
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "cannot open a window: no display" in lines[0]
+    assert len(lines) == 1 and "--compare is not shown in the window yet: add --json" in lines[0]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--from", "1"], "--from is only used with --record"),
+    (["--to", "2"], "--to is only used with --record"),
+    (["--record", "x.mp4", "--fps", "0"], "--fps"),
+    (["--record", "x.mp4", "--from", "3", "--to", "1"], "--from"),
+    (["--record", "x.mp4", "--screenshot", "y.png"], "use only one of"),
+    (["--record", "x.mp4", "--compare", "b.bvh", "--json"], "--record with --compare"),
+])
+def test_record_usage_errors(args, message):
+    result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), ASSET_BVH, *args],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], lines
+
+
+def test_record_from_the_command_line(tmp_path):
+    """Five PNG frames at 10 fps of 0.4 s, through main.py (offscreen)."""
+    out = tmp_path / "frame_%03d.png"
+    result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), ASSET_BVH, "--record",
+                             str(out), "--fps", "10", "--from", "1", "--to", "1.4", "--size", "160x90"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"frame_{k:03d}.png" for k in range(5)]
 
 
 def test_compare_json_imports_no_gl():
