@@ -18,7 +18,12 @@
 // target t at texel (v % morph_width, t * morph_rows + v / morph_width),
 // its normal delta `morph_targets * morph_rows` rows further down.
 //
-// Attribute locations are fixed: both programs draw the same vertex arrays.
+// With GHOST (the ghosts' programs, systems/render/ghosts.py) each instance
+// also has a colour with alpha, texel (instance, 0) of the RGBA32F `tints`
+// texture, passed to the fragment shader, which draws it shaded (no texture,
+// no weights view); its normals turn with the matrix itself (no inverse).
+//
+// Attribute locations are fixed: all programs draw the same vertex arrays.
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in vec4 joints;
@@ -36,6 +41,10 @@ uniform int morph_width;
 uniform int morph_rows;
 uniform sampler2D morph_deltas;
 uniform sampler2D morph_weights;
+#endif
+#ifdef GHOST
+uniform sampler2D tints;
+flat out vec4 v_tint;
 #endif
 out vec3 v_normal;
 out float v_heat;
@@ -71,7 +80,14 @@ void main() {
           + weights.z * bone(int(joints.z)) + weights.w * bone(int(joints.w));
     }
     gl_Position = view_proj * (m * vec4(p, 1.0));
+#ifdef GHOST
+    v_normal = mat3(m) * n;     // rotation and uniform scale (VQS): enough for a tint's shading
+#else
     v_normal = transpose(inverse(mat3(m))) * n;
+#endif
     v_heat = heat;
     v_uv = uv;
+#ifdef GHOST
+    v_tint = texelFetch(tints, ivec2(gl_InstanceID, 0), 0);
+#endif
 }

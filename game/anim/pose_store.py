@@ -133,13 +133,17 @@ class CharacterGroup:
 class PoseStore:
     """The character groups of one world, one per model, each with its library;
     poses in ``dtype`` (see :class:`CharacterGroup`); the world-wide
-    crossfade length and root-motion switch."""
+    crossfade length and root-motion switch; the ghosts, kept apart from
+    the characters (iterating the store yields the character groups only)."""
 
     def __init__(self, dtype=np.float64, crossfade: float = 0.0):
         self.dtype = np.dtype(dtype)
         self.crossfade = crossfade      # seconds a clip switch blends over (0: cut)
         self.in_place = False           # root motion removed: characters walk on the spot
         self.groups: dict[int, CharacterGroup] = {}
+        # the ghosts (onion skin) of the first character: a game.anim.ghosts.Ghosts, set by
+        # the ghost system (systems/animation/ghosts.py); its rows are never among ``groups``
+        self.ghosts = None
 
     def group_for(self, model: Model) -> CharacterGroup:
         key = id(model)

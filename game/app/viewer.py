@@ -6,13 +6,15 @@ window (game/app/window.py) and the offscreen screenshot
 Per frame: ``tick(elapsed)`` runs 0..max_steps fixed steps of ``STEP``
 seconds (the systems stage by stage: input (the UI's keys, clicks and
 camera points) -> control (camera, overlays, playback) -> animate ->
-propagate -> after propagation (root motion), each timed for the HUD); then
+propagate -> after propagation (root motion, the first character's ghosts),
+each timed for the HUD); then
 the window's RenderSystem draws.  Input is recorded by event handlers into
 ``self.input`` only.
 """
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import os
 from dataclasses import dataclass
 
@@ -34,7 +36,7 @@ from game.core.errors import ModelError, ViewerError
 from game.core.model import Model
 from game.ui import bindings, camera_math, hud
 from game.ui.viewer_ui import ModelUi, UiContext, ViewerUi
-from systems.animation import root_motion
+from systems.animation import ghosts as ghost_system, root_motion
 from systems.control import camera_control, overlay_control, playback_control, ui_input
 
 STEP = 1.0 / 120.0
@@ -101,13 +103,24 @@ def _start_yaw(model: Model, ui: ModelUi, positions: np.ndarray) -> float:
     return camera_math.start_yaw(facing)
 
 
+def ghosts_line(settings) -> str:
+    """The HUD's line while the ghosts are on: ``"ghosts 3+3 every 5 frames
+    (Ctrl+G off; ...)"``, their settings (game.anim.ghosts.GhostSettings)
+    and the keys that change them."""
+    label = bindings.label
+    return (f"{settings.text()}   ({label('ghosts.toggle')} off; "
+            f"{label('ghosts.fewer', 'ghosts.more')} fewer / more; "
+            f"{label('ghosts.step_down', 'ghosts.step_up')} step; {label('ghosts.unit')} frames / s)")
+
+
 class Viewer:
     def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1,
                  crossfade: float = CROSSFADE_SECONDS, select: str | None = None,
-                 kernels: str = "compiled", inspector: bool = False):
+                 kernels: str = "compiled", inspector: bool = False, ghosts: bool = False):
         """``select``: a joint name to select (with inspector and trail) once loaded;
         ``inspector``: show the inspector panel once loaded (the selected
-        joint's, or a model without joints' morph weights).
+        joint's, or a model without joints' morph weights); ``ghosts``: the
+        first character's ghosts (onion skin) shown from the start.
         ``kernels`` (KERNEL_MODES): "compiled" the characters always run the
         compiled kernels; "background" the numpy twins until the kernels,
         compiled in a child process from the first model shown on, are
@@ -136,6 +149,9 @@ class Viewer:
         self.world.activate()
         esper.create_entity(self.camera, self.input, self.overlays)
         self._add_systems()
+        if ghosts:
+            self.world.store.ghosts.settings = dataclasses.replace(self.world.store.ghosts.settings,
+                                                                   shown=True)
         self.stepper = FixedStepper(step=STEP)
         self.character = None
         self.library = None
@@ -179,6 +195,14 @@ class Viewer:
         self.world.add_system(overlay_control.OverlayControlSystem())
         self.world.add_system(playback_control.PlaybackControlSystem(self.input))
         self.world.add_system(root_motion.RootMotionSystem(self.world.store, self.input))
+        self.ghost_system = ghost_system.GhostSystem(self.world.store, self.input, self._first_slot,
+                                                     self.world.reference)
+        self.world.add_system(self.ghost_system)
+
+    def _first_slot(self):
+        """The first character's pose-store slot (the ghosts'), None before a model is shown."""
+        playback = self.playback()
+        return None if playback is None else playback.slot
 
     def _install(self, prepared: Prepared) -> None:
         """Show ``prepared``: replaces the characters, frames the start view
@@ -359,13 +383,19 @@ class Viewer:
         playback = self.playback()
         joint = self.ui.selected_joint() if playback is not None else -1
         store = self.world.store
-        return hud.hud_text(
+        kernels = backend.note()
+        text = hud.hud_text(
             fps=self.fps, file=os.path.basename(self.path) if playback is not None else None,
             playback=playback, model=self.model, library=self.library,
             crowd_size=self.crowd_size, camera_mode=self.camera.mode,
             crossfade=store.crossfade, in_place=store.in_place,
             selected=self.model.skeleton.names[joint] if joint >= 0 else None,
-            weights=self.overlays.weights, notice=self.overlays.notice, kernels=backend.note())
+            weights=self.overlays.weights, notice=self.overlays.notice, kernels=kernels)
+        if playback is None or not store.ghosts.settings.shown:
+            return text
+        lines = text.split("\n")       # the ghosts' line after the modes (before notice, kernels, keys)
+        at = len(lines) - 1 - bool(self.overlays.notice) - bool(kernels)
+        return "\n".join(lines[:at] + [ghosts_line(store.ghosts.settings)] + lines[at:])
 
     def profile_text(self) -> str:
         """The profiling overlay's text ("" while it is off, F3): the last

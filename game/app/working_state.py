@@ -8,8 +8,10 @@ playing / paused; the clip to return to from the rest pose (by name); the
 selected joint (by name, among the visible joints), the inspector and the
 trail; the camera (pose, mode, orbit state, lens; the framed bounds and the
 home pose are the reloaded file's, so F and R fit it).  The crowd size, the
-overlays and the pose store's crossfade and root-motion settings live on
-the viewer and are not touched by a reload.  A clip or joint whose name is
+overlays and the pose store's crossfade, root-motion and ghost settings live
+on the viewer and are not touched by a reload (the ghosts are no
+characters: nothing of them is captured; they follow the reloaded first
+character).  A clip or joint whose name is
 gone falls back to the file's default (the first clip from its start, the
 first joint, nothing selected).
 """

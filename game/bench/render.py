@@ -14,6 +14,12 @@ renderer does it (systems/render/text.py ``Hud``: only changed lines laid out
 again); "whole-HUD ms": the old way's cost on a frame it laid out, the whole
 HUD as one multi-line label laid out again (the old pass did that every 8th
 frame and showed stale text in between).
+
+"ghosts ms": every frame is measured twice, alternately, in the same viewer:
+without ghosts (the figures before) and with the first character's ghosts
+(``GHOSTS`` before and after now, ``GHOST_STEP_SECONDS`` apart: 20 distinct
+poses, skeleton and mesh, on the shipped clips), and "x" is the ratio of the
+two frame medians (target: within 2x for 20 skinned ghosts of the shipped FBX).
 """
 from __future__ import annotations
 
@@ -23,39 +29,68 @@ import time
 FRAME_BUDGET_MS = 1000.0 / 30.0
 
 
-def frame_times(path: str, characters: int, frames: int, size: tuple[int, int]) -> dict:
-    """Median update, draw and whole-frame milliseconds for ``characters``."""
+GHOSTS = 10                    # ghosts before and after now in the "ghosts ms" column
+GHOST_STEP_SECONDS = 0.02      # the step between them (on game.anim.ghosts.STEPS)
+GHOSTS_BUDGET = 2.0            # target: the frame with them at most this many times the one without
+
+
+def frame_times(path: str, characters: int, frames: int, size: tuple[int, int],
+                ghosts: int = GHOSTS) -> dict:
+    """Median update, draw and whole-frame milliseconds for ``characters``;
+    with ``ghosts`` (a side), also ``ghost_*`` medians of the same frames
+    with the ghosts on, measured alternately with the ones without."""
     from pyglet import gl
 
     from game.app.screenshot import offscreen_window
     window = offscreen_window(*size)
+    from game.anim.ghosts import GhostSettings
     from game.app.viewer import Viewer
     from systems.render.render import RenderSystem
     viewer = Viewer(path, synchronous=True, crowd=characters)
+    store = viewer.world.store
     try:
-        renderer = RenderSystem(viewer.world.store)
+        renderer = RenderSystem(store)
         window.switch_to()
-        update, draw, texts = [], [], []
+        update, draw, texts = {False: [], True: []}, {False: [], True: []}, []
+        shown = {False: GhostSettings(), True: GhostSettings(True, ghosts, GHOST_STEP_SECONDS, "seconds")}
+        drawn = []
         for frame in range(frames + 2):                # two warm-up frames
-            start = time.perf_counter()
-            viewer.tick(1 / 60)
-            middle = time.perf_counter()
-            texts.append(viewer.hud_text())
-            renderer.draw(*window.get_framebuffer_size(), texts[-1], viewer.status, viewer.ui)
-            gl.glFinish()
-            end = time.perf_counter()
-            if frame >= 2:
-                update.append(middle - start)
-                draw.append(end - middle)
-        total = [u + d for u, d in zip(update, draw)]
+            for with_ghosts in (False, True) if ghosts else (False,):
+                store.ghosts.settings = shown[with_ghosts]
+                start = time.perf_counter()
+                viewer.tick(1 / 60)
+                middle = time.perf_counter()
+                text = viewer.hud_text()
+                renderer.draw(*window.get_framebuffer_size(), text, viewer.status, viewer.ui)
+                gl.glFinish()
+                end = time.perf_counter()
+                if not with_ghosts:
+                    texts.append(text)
+                else:
+                    drawn.append(store.ghosts.count)
+                if frame >= 2:
+                    update[with_ghosts].append(middle - start)
+                    draw[with_ghosts].append(end - middle)
         text_ms, whole_ms = hud_text_ms(texts[1:], size)
-        return {"characters": characters, "renderer": gl.gl_info.get_renderer(),
-                "update_ms": 1e3 * statistics.median(update),
-                "draw_ms": 1e3 * statistics.median(draw), "frame_ms": 1e3 * statistics.median(total),
-                "text_ms": text_ms, "whole_hud_ms": whole_ms}
+        row = {"characters": characters, "renderer": gl.gl_info.get_renderer(), "text_ms": text_ms,
+               "whole_hud_ms": whole_ms}
+        for with_ghosts, prefix in ((False, ""), (True, "ghost_")):
+            if update[with_ghosts]:
+                row.update(_medians(prefix, update[with_ghosts], draw[with_ghosts]))
+        if ghosts:
+            row["ghosts"] = min(drawn)
+        return row
     finally:
         viewer.close()
         window.close()
+
+
+def _medians(prefix: str, update: list[float], draw: list[float]) -> dict:
+    """``{prefix + "update_ms", ... "draw_ms", ... "frame_ms"}``: medians in milliseconds."""
+    total = [u + d for u, d in zip(update, draw)]
+    return {prefix + "update_ms": 1e3 * statistics.median(update),
+            prefix + "draw_ms": 1e3 * statistics.median(draw),
+            prefix + "frame_ms": 1e3 * statistics.median(total)}
 
 
 OLD_HUD_WIDTH = 900    # pixels: the old pass's one multi-line label wrapped at this width
@@ -125,12 +160,25 @@ def print_table(command: str, path: str, counts: list[int], frames: int, size) -
     print(f"file: {os.path.basename(path)}; {window_note}; median of {frames} frames; renderer: "
           f"{rows[0]['renderer']}")
     print(f"{'characters':>10} | {'update ms':>9} | {'draw ms':>8} | {'frame ms':>8} | 30 FPS | "
-          f"{'text ms':>7} | {'whole-HUD ms':>12}")
+          f"{'ghosts ms':>9} | {'x':>4} | {'text ms':>7} | {'whole-HUD ms':>12}")
     for r in sorted(rows + extra, key=lambda r: r["characters"]):
         print(f"{r['characters']:>10} | {r['update_ms']:>9.2f} | {r['draw_ms']:>8.2f} | "
               f"{r['frame_ms']:>8.2f} | {'yes' if holds_30_fps(r) else 'no':>6} | "
+              f"{r['ghost_frame_ms']:>9.2f} | {ghost_ratio(r):>4.2f} | "
               f"{r['text_ms']:>7.2f} | {r['whole_hud_ms']:>12.2f}")
     print("text ms: the text pass with the HUD alone (lay-out, backing, changed lines) per frame; "
           "whole-HUD ms: the same texts laid out as one label (the old pass did that every 8th frame)")
+    first = rows[0]
+    print(f"ghosts ms: the frame with the first character's {first['ghosts']} ghosts ({GHOSTS} before "
+          f"and {GHOSTS} after now, {GHOST_STEP_SECONDS:g} s apart; skeleton and mesh, blended), "
+          f"measured alternately with the frame without them; x: ghosts ms / frame ms")
+    verdict = "met" if ghost_ratio(first) <= GHOSTS_BUDGET else "NOT met"
+    print(f"target: {first['ghosts']} ghosts within {GHOSTS_BUDGET:g}x of none at {first['characters']} "
+          f"character(s): {ghost_ratio(first):.2f}x ({verdict})")
     print(f"holds 30 FPS (frame <= {FRAME_BUDGET_MS:.1f} ms) up to about {best} characters on this machine")
     return 0
+
+
+def ghost_ratio(row: dict) -> float:
+    """The frame with the ghosts over the frame without (``frame_times`` rows)."""
+    return row["ghost_frame_ms"] / row["frame_ms"]

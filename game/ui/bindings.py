@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 from components.view import input_state
 from components.view.input_state import CTRL_PREFIX
-from game.anim import crossfade, frame_grid
+from game.anim import crossfade, frame_grid, ghosts
 
 SECTIONS = ("camera", "playback", "clips", "selection", "overlays", "file")
 DEVICES = ("key", "mouse", "drop")
@@ -85,6 +85,12 @@ _DROP = _Control("drop")
 
 # the crossfade lengths as the help writes them: "0 (cut), 0.1, 0.25, 0.5, 1"
 _CROSSFADES = ", ".join(f"{seconds:g}" + (" (cut)" if seconds == 0 else "") for seconds in crossfade.CYCLE)
+
+# the ghosts' steps as the README writes them ("frames 1, 2, 3, ...; seconds 0.01, ..."), and
+# the settings they start with ("3+3 every 5 frames"), from game/anim/ghosts.py
+_GHOST_STEPS = "; ".join(f"{unit} {', '.join(f'{step:g}' for step in steps)}"
+                         for unit, steps in ghosts.STEPS.items())
+_GHOSTS_AT_FIRST = ghosts.GhostSettings().text().replace("ghosts ", "")
 
 # (section, when, help, doc or None, ((action, keys), ...)).  keys: a name, a tuple
 # of names (alternatives), or _mouse(...) / _DROP.  The help text gets "<when>: ".
@@ -175,6 +181,19 @@ _ROWS = (
      (("overlay.joints", "J"), ("overlay.bones", "B"), ("overlay.names", "N"), ("overlay.axes", "X"))),
     ("overlays", "", "floor grid and world axes / HUD", None,
      (("overlay.grid", "G"), ("overlay.hud", "U"))),
+    ("overlays", "", "ghosts (onion skin): poses before / after now",
+     f"ghosts (onion skin): the pose at N times before (orange) and after (blue) now, fading "
+     f"away from now, skeleton and mesh ({_GHOSTS_AT_FIRST} at first)",
+     (("ghosts.toggle", "CTRL+G"),)),
+    ("overlays", "", "ghosts: fewer / more each side",
+     f"ghosts: fewer / more before and after now (1 to {ghosts.COUNT_LIMIT} each side)",
+     (("ghosts.fewer", "CTRL+COMMA"), ("ghosts.more", "CTRL+PERIOD"))),
+    ("overlays", "", "ghosts: smaller / larger step between them",
+     f"ghosts: a smaller / larger step between them ({_GHOST_STEPS})",
+     (("ghosts.step_down", "CTRL+BRACKETLEFT"), ("ghosts.step_up", "CTRL+BRACKETRIGHT"))),
+    ("overlays", "", "ghosts: step in frames / seconds",
+     "ghosts: the step in frames (of the clip's key interval) or seconds",
+     (("ghosts.unit", "CTRL+F"),)),
     ("overlays", "", "this help", "help (this list, in the window)", (("overlay.help", ("H", "F1")),)),
     ("overlays", "", "profiling: milliseconds per system",
      "profiling overlay: the milliseconds of each system's last steps and of the last draw "

@@ -4,17 +4,19 @@ offscreen renderer import the render modules).
 
 * :class:`LineBuffer`: coloured segments (one dynamic buffer, one draw call).
 * :class:`CubeInstances`: a unit cube drawn once per instance with
-  ``glDrawArraysInstanced`` (per-instance centre, size and colour).
+  ``glDrawArraysInstanced`` (per-instance centre, size and colour with alpha).
 * :class:`MeshBuffer`: a static triangle mesh drawn instanced, with its
   :class:`MorphTargets` (the morph deltas, a float texture) if it has any;
   :class:`PaletteTexture`: the joint matrices of every instance;
-  :class:`MorphWeights`: the morph weights of every instance.
+  :class:`MorphWeights`: the morph weights of every instance;
+  :class:`TintTexture`: a colour with alpha per instance (the ghosts').
 * :func:`load_program`, :func:`using`: the shader programs of
   ``assets/shaders`` and one pass's use of one (``view_proj``, light).
 * :func:`load_texture`, :func:`bind_texture`: diffuse images.
 * :func:`begin_frame`, :func:`depth_tested`, :func:`clear_depth`,
   :func:`depth_test_suspended`, :func:`blended`, :func:`set_blending`,
-  :func:`wireframe`: the GL state the passes switch.
+  :func:`translucent`, :func:`back_faces_culled`, :func:`wireframe`: the
+  GL state the passes switch.
 
 Positions are world space; ``view_proj`` maps them to clip space.
 """
@@ -146,6 +148,39 @@ def blended():
 
 
 @contextlib.contextmanager
+def translucent():
+    """Alpha blending on and depth writes off inside: what is drawn is
+    hidden by what is in front of it but hides nothing drawn later; the
+    colour blends, the framebuffer's alpha stays opaque.  Blending off and
+    depth writes on afterwards."""
+    gl.glEnable(gl.GL_BLEND)
+    gl.glBlendFuncSeparate(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA, gl.GL_ZERO, gl.GL_ONE)
+    gl.glDepthMask(gl.GL_FALSE)
+    try:
+        yield
+    finally:
+        gl.glDepthMask(gl.GL_TRUE)
+        set_blending(False)
+
+
+@contextlib.contextmanager
+def back_faces_culled(front: str | None):
+    """Faces seen from behind are not drawn inside, ``front`` saying how a
+    face seen from the front winds on screen ("ccw" or "cw"; None: nothing
+    is culled); no culling afterwards."""
+    if front is not None:
+        gl.glFrontFace(gl.GL_CCW if front == "ccw" else gl.GL_CW)
+        gl.glCullFace(gl.GL_BACK)
+        gl.glEnable(gl.GL_CULL_FACE)
+    try:
+        yield
+    finally:
+        if front is not None:
+            gl.glDisable(gl.GL_CULL_FACE)
+            gl.glFrontFace(gl.GL_CCW)
+
+
+@contextlib.contextmanager
 def wireframe(on: bool):
     """Triangles drawn as their edges when ``on``; filled again afterwards."""
     if on:
@@ -252,7 +287,8 @@ class LineBuffer:
 
 
 def _cube_vertices() -> np.ndarray:
-    """36 vertices (corner xyz in [-0.5, 0.5], normal xyz) of a unit cube."""
+    """36 vertices (corner xyz in [-0.5, 0.5], normal xyz) of a unit cube,
+    every face counter-clockwise seen from outside (so back faces can be culled)."""
     rows = []
     for axis in range(3):
         for sign in (-1.0, 1.0):
@@ -265,13 +301,15 @@ def _cube_vertices() -> np.ndarray:
                 corner[axis] = 0.5 * sign
                 corner[u], corner[v] = 0.5 * du, 0.5 * dv
                 quad.append(corner)
-            for k in (0, 1, 2, 0, 2, 3):
+            outward = np.dot(np.cross(quad[1] - quad[0], quad[2] - quad[0]), normal) > 0
+            for k in (0, 1, 2, 0, 2, 3) if outward else (0, 2, 1, 0, 3, 2):
                 rows.append(np.concatenate([quad[k], normal]))
     return np.array(rows, dtype=np.float32)
 
 
 class CubeInstances:
-    """A cube per instance: ``set(centers (n, 3), sizes (n,), colors (n, 3))``."""
+    """A cube per instance: ``set(centers (n, 3), sizes (n,), colors (n, 3)
+    or (n, 4))``, RGB 0..1 (opaque) or RGBA (blend it: :func:`translucent`)."""
 
     def __init__(self, program: ShaderProgram):
         self.program = program
@@ -283,18 +321,21 @@ class CubeInstances:
         self.mesh.upload(_cube_vertices())
         _attribute(program, "corner", 3, 24, 0)
         _attribute(program, "normal", 3, 24, 12)
-        self.instances.upload(np.zeros((1, 7)))
-        _attribute(program, "center", 3, 28, 0, divisor=1)
-        _attribute(program, "size", 1, 28, 12, divisor=1)
-        _attribute(program, "color", 3, 28, 16, divisor=1)
+        self.instances.upload(np.zeros((1, 8)))
+        _attribute(program, "center", 3, 32, 0, divisor=1)
+        _attribute(program, "size", 1, 32, 12, divisor=1)
+        _attribute(program, "color", 4, 32, 16, divisor=1)
         gl.glBindVertexArray(0)
 
     def set(self, centers: np.ndarray, sizes, colors: np.ndarray) -> None:
         centers = np.asarray(centers, dtype=np.float32).reshape(-1, 3)
         n = len(centers)
-        sizes = np.broadcast_to(np.asarray(sizes, dtype=np.float32), (n,))[:, None]
-        colors = np.broadcast_to(np.asarray(colors, dtype=np.float32), (n, 3))
-        self.instances.upload(np.hstack([centers, sizes, colors]))
+        rows = np.ones((n, 8), np.float32)
+        rows[:, :3] = centers
+        rows[:, 3] = np.broadcast_to(np.asarray(sizes, dtype=np.float32), (n,))
+        colors = np.asarray(colors, dtype=np.float32)
+        rows[:, 4:4 + colors.shape[-1]] = colors         # RGB: alpha stays 1
+        self.instances.upload(rows)
         self.count = n
 
     def draw(self) -> None:
@@ -485,6 +526,29 @@ class MorphTargets:
     def bind(self) -> None:
         gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
         gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+
+    def delete(self) -> None:
+        self.texture = _delete_texture(self.texture)
+
+
+class TintTexture:
+    """A colour per instance for the vertex shader: an RGBA32F texture of
+    one row, texel ``i`` = instance ``i``'s RGBA (0..1), read with
+    ``texelFetch(ivec2(instance, 0))``.  Bound to texture unit :attr:`UNIT`."""
+
+    UNIT = 4
+
+    def __init__(self):
+        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
+        self.texture = _data_texture()
+        self.size = (0, 0)
+
+    def upload(self, colors: np.ndarray) -> None:
+        """``colors`` (n, 4) RGBA, n at most GL_MAX_TEXTURE_SIZE (draw in
+        chunks); left bound to :attr:`UNIT`."""
+        colors = np.ascontiguousarray(colors, np.float32).reshape(1, -1, 4)
+        self.size = _upload_rows(self.texture, self.UNIT, self.size, (colors.shape[1], 1),
+                                 gl.GL_RGBA32F, gl.GL_RGBA, colors)
 
     def delete(self) -> None:
         self.texture = _delete_texture(self.texture)

@@ -16,8 +16,8 @@ from systems.render import gl_draw
 GRID_MINOR = (0.30, 0.32, 0.37, 1.0)     # RGBA 0..1
 GRID_MAJOR = (0.46, 0.48, 0.55, 1.0)     # every fifth line
 AXIS_COLORS = np.array([[0.95, 0.25, 0.25, 1.0], [0.30, 0.90, 0.35, 1.0], [0.30, 0.50, 1.0, 1.0]])  # x y z
-TRAIL_PAST = (0.95, 0.55, 0.25)          # RGB 0..1: where the joint was
-TRAIL_FUTURE = (0.35, 0.85, 1.0)         # where it will be
+TRAIL_PAST = (0.95, 0.55, 0.25)          # RGB 0..1: where the joint was (and the past ghosts)
+TRAIL_FUTURE = (0.35, 0.85, 1.0)         # where it will be (and the future ghosts: systems/render/ghosts.py)
 AXES_WIDTH = 2.0                         # framebuffer pixels
 TRAIL_WIDTH = 3.0
 

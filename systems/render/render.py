@@ -7,9 +7,12 @@ The passes, in order, each in its own module:
   per mesh for every character (:mod:`.meshes`); with x-ray the depths are
   dropped so the skeleton shows through; bones, a line from each visible
   joint to its visible parent (:mod:`.skeleton`); each joint's local axes
-  and the selected joint's motion trail (:mod:`.lines`); joint cubes, one
-  instanced draw for every joint of every character, the selected joint
-  and joints near a rotation-key flip lit (:mod:`.skeleton`).
+  (:mod:`.lines`); joint cubes, one instanced draw for every joint of
+  every character, the selected joint and joints near a rotation-key flip
+  lit (:mod:`.skeleton`); the first character's ghosts (onion skin), mesh
+  and skeleton, translucent, tinted by time (:mod:`.ghosts`); the selected
+  joint's motion trail (:mod:`.lines`); last, the selected joint again
+  over everything (:mod:`.skeleton`).
 * 2D, framebuffer pixels: joint name labels, HUD, status line (loading,
   errors), help (:mod:`.text`); the inspection UI: timeline, inspector
   panel, clip list (:mod:`.ui_draw`).
@@ -32,6 +35,7 @@ from game.anim.pose_store import PoseStore
 from game.ui import camera_math, text_layout
 from systems import stages
 from systems.render import gl_draw
+from systems.render.ghosts import GhostPass
 from systems.render.lines import LinesPass
 from systems.render.meshes import MeshLook, MeshPass
 from systems.render.per_group import PerGroup
@@ -57,6 +61,7 @@ class RenderSystem:
         self.lines = LinesPass()
         self.skeleton = SkeletonPass(self.lines.program)
         self.meshes = MeshPass()
+        self.ghosts = GhostPass(self.lines.program, self.skeleton.cubes_program, self.meshes)
         self.text = TextPass()
         # everything kept per character group: built for each group object on
         # first sight (again for a new group under a reused id), dropped (GL
@@ -114,9 +119,12 @@ class RenderSystem:
                 self.skeleton.draw_bones(view_proj, frame)
             if overlays.axes:
                 self.lines.draw_joint_axes(view_proj, frame.joints)
-            self.lines.draw_trail(view_proj, ui)
             if overlays.joints:
                 self.skeleton.draw_joints(view_proj, frame)
+            self.ghosts.draw(view_proj, camera, overlays, self.store, self.mesh_looks, self.skeleton_looks)
+            self.lines.draw_trail(view_proj, ui)
+            if overlays.joints:
+                self.skeleton.draw_on_top(view_proj, frame)
 
 
 def _text_floor(ui) -> float | None:

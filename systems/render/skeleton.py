@@ -7,7 +7,8 @@ renderer keeps one per character group in a
 weights view read it too).  Per frame, :func:`skeleton_frame` gathers the
 joints of every character (world space) into one :class:`SkeletonFrame`,
 and :class:`SkeletonPass` draws its bones (one line draw) and cubes (one
-instanced draw), then the first character's selected joint again on top of
+instanced draw), then (:meth:`SkeletonPass.draw_on_top`, after the
+translucent passes) the first character's selected joint again on top of
 everything (its depth test starts afresh), so its neighbours never hide
 it.  GL through :mod:`systems.render.gl_draw`.
 """
@@ -110,13 +111,18 @@ def _colors(group: CharacterGroup, look: SkeletonLook, overlays: Overlays, ui) -
     return tiled
 
 
+def framed_extent(camera: Camera) -> float:
+    """The diagonal of the camera's framing box (world units; 1 before one is set)."""
+    if camera.bounds_low is None:
+        return 1.0
+    return float(np.linalg.norm(np.asarray(camera.bounds_high) - camera.bounds_low)) or 1.0
+
+
 def skeleton_frame(groups, looks: PerGroup[SkeletonLook], camera: Camera, overlays: Overlays,
                    ui=None) -> SkeletonFrame:
     """Joint centres/sizes/colours, bone segments and joint frames of every
     character of ``groups``; ``ui`` (a ViewerUi, or None) picks the lit joints."""
-    extent = 1.0
-    if camera.bounds_low is not None:
-        extent = float(np.linalg.norm(camera.bounds_high - camera.bounds_low)) or 1.0
+    extent = framed_extent(camera)
     centers, sizes, colors, bones, joints = [], [], [], [], []
     first = ui.group() if ui is not None else next((g for g in groups if g.count), None)
     on_top, offset = [], 0
@@ -159,15 +165,19 @@ class SkeletonPass:
             self.bones.draw(BONE_WIDTH)
 
     def draw_joints(self, view_proj: np.ndarray, frame: SkeletonFrame) -> None:
-        """A lit cube at every joint of every character; then the depths
-        drawn so far are forgotten and the ``frame.on_top`` cubes (the
-        selected joint) drawn again, so nothing in front of it hides it.
-        Call it last among the depth-tested passes."""
+        """A lit cube at every joint of every character."""
         with gl_draw.using(self.cubes_program, view_proj, lit=True):
             self.cubes.set(frame.centers, frame.sizes, frame.colors)
             self.cubes.draw()
-            if len(frame.on_top):
-                gl_draw.clear_depth()                # its own faces still hide each other
-                top = frame.on_top
-                self.top.set(frame.centers[top], frame.sizes[top], frame.colors[top])
-                self.top.draw()
+
+    def draw_on_top(self, view_proj: np.ndarray, frame: SkeletonFrame) -> None:
+        """The depths drawn so far are forgotten and the ``frame.on_top``
+        cubes (the selected joint) drawn again, so nothing in front of it
+        hides it.  Call it last among the depth-tested passes."""
+        if not len(frame.on_top):
+            return
+        with gl_draw.using(self.cubes_program, view_proj, lit=True):
+            gl_draw.clear_depth()                    # its own faces still hide each other
+            top = frame.on_top
+            self.top.set(frame.centers[top], frame.sizes[top], frame.colors[top])
+            self.top.draw()

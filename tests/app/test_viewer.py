@@ -23,7 +23,7 @@ def viewer():
 def test_systems_run_in_a_fixed_order(viewer):
     assert viewer.world.system_order() == [
         "UiInputSystem", "CameraControlSystem", "OverlayControlSystem", "PlaybackControlSystem",
-        "AnimationSystem", "HierarchySystem", "RootMotionSystem"]
+        "AnimationSystem", "HierarchySystem", "RootMotionSystem", "GhostSystem"]
 
 
 def test_the_viewer_logic_imports_no_gl():
@@ -328,5 +328,26 @@ def test_inspector_shows_the_morph_weights_of_a_model_without_joints():
         group = playback.slot.group
         assert weights == pytest.approx(group.weights[0].tolist(), abs=5e-4)
         assert weights[1] > 0.8 > 0.2 > weights[0]             # at 3 s the second shape leads
+    finally:
+        v.close()
+
+
+def test_the_hud_names_the_ghosts_while_they_are_on(viewer):
+    """After the modes' line, before a notice and the keys' line; not at all while off."""
+    assert not any(line.startswith("ghosts") for line in viewer.hud_text().split("\n"))
+    viewer.input.press("CTRL+G")
+    viewer.step_once(0.0)
+    viewer.overlays.notice = "a notice"
+    lines = viewer.hud_text().split("\n")
+    at = next(k for k, line in enumerate(lines) if line.startswith("ghosts 3+3 every 5 frames"))
+    assert lines[at - 1].startswith("camera ") and lines[at + 1:] == ["a notice", "H: help   F3: profiling"]
+    assert "Ctrl+G off" in lines[at]
+
+
+def test_the_viewer_can_start_with_the_ghosts_on():
+    v = Viewer(BOXING, synchronous=True, ghosts=True)
+    try:
+        v.step_once(0.0)
+        assert v.world.store.ghosts.settings.shown and v.world.store.ghosts.count == 6
     finally:
         v.close()

@@ -48,3 +48,18 @@ def test_crowd_json_command():
     data = json.loads(out.stdout)
     assert data["characters"] == 3 and data["joints"] == 3 * 38
     assert data["ms_per_update"] > 0 and data["joints_per_second"] > 0
+
+
+def test_render_command_measures_the_ghosts_beside_the_frame_without():
+    fbx = os.path.join(ROOT, "assets", "models", "animation_with_skeleton.fbx")
+    out = subprocess.run([sys.executable, "-m", "game.bench", "render", fbx, "--characters", "1",
+                          "--frames", "2", "--size", "200x150"], capture_output=True, text=True,
+                         cwd=ROOT, timeout=300)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    header = next(line for line in lines if line.startswith("characters"))
+    assert [cell.strip() for cell in header.split("|")][3:6] == ["frame ms", "30 FPS", "ghosts ms"]
+    row = next(line for line in lines if line.split("|")[0].strip() == "1")
+    frame, ghosts, ratio = (float(row.split("|")[k]) for k in (3, 5, 6))
+    assert frame > 0 and ghosts > 0 and ratio == pytest.approx(ghosts / frame, abs=0.01)
+    assert any(line.startswith("target: 20 ghosts within 2x of none at 1 character(s): ") for line in lines)

@@ -46,8 +46,12 @@ ORIGINAL_KEYS = {
     "overlay.help": ("H", "F1"), "app.reload": ("F5",), "app.crowd_remove": ("COMMA",),
     "app.crowd_add": ("PERIOD",), "app.quit": ("ESCAPE",),
 }
-# Keys added since (issue 12): the profiling overlay, dismissing an error message.
-ADDED_KEYS = {"overlay.profile": ("F3",), "app.dismiss": ("BACKSPACE",)}
+# Keys added since (issue 12): the profiling overlay, dismissing an error message; (issue 14)
+# the ghosts: on / off, fewer / more, a smaller / larger step, frames / seconds.
+ADDED_KEYS = {"overlay.profile": ("F3",), "app.dismiss": ("BACKSPACE",),
+              "ghosts.toggle": ("CTRL+G",), "ghosts.fewer": ("CTRL+COMMA",),
+              "ghosts.more": ("CTRL+PERIOD",), "ghosts.step_down": ("CTRL+BRACKETLEFT",),
+              "ghosts.step_up": ("CTRL+BRACKETRIGHT",), "ghosts.unit": ("CTRL+F",)}
 ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
     "camera.look": ("RIGHT", "drag", ""), "camera.orbit": ("LEFT", "drag", ""),
     "camera.pan": ("MIDDLE", "drag", ""), "camera.zoom": ("WHEEL", "turn", ""),
@@ -190,6 +194,10 @@ def test_the_dispatch_tables_are_the_tables_keys():
     assert viewer_ui.NAVIGATION == {"CTRL+UP": "parent", "CTRL+DOWN": "child", "CTRL+LEFT": "previous",
                                     "CTRL+RIGHT": "next"}
     assert set(viewer_ui.ACTIONS) == {"TAB", "I", "T", "O"}
+    from systems.animation import ghosts
+    assert ghosts.ACTIONS == {"CTRL+G": "ghosts.toggle", "CTRL+COMMA": "ghosts.fewer",
+                              "CTRL+PERIOD": "ghosts.more", "CTRL+BRACKETLEFT": "ghosts.step_down",
+                              "CTRL+BRACKETRIGHT": "ghosts.step_up", "CTRL+F": "ghosts.unit"}
 
 
 # --- every binding does something on a real viewer ------------------------------------------------
@@ -212,7 +220,8 @@ def _state(viewer):
             round(cam.distance, 9), cam.mode, tuple(np.round(cam.target, 9)),
             dataclasses.astuple(viewer.overlays),
             (playback.clip, round(playback.seconds, 9), playback.speed, playback.playing, playback.loop),
-            (store.crossfade, store.in_place), viewer.crowd_size, viewer._loading_path, viewer.status,
+            (store.crossfade, store.in_place), store.ghosts.settings, viewer.crowd_size,
+            viewer._loading_path, viewer.status,
             (ui.clip_list.is_open, ui.clip_list.highlight, ui.inspector_shown, ui.trail_shown))
 
 
