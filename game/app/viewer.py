@@ -279,10 +279,15 @@ class Viewer:
         self.ui.user_selected = self.ui.inspector_shown = self.ui.trail_shown = True
 
     # --- the timeline and clip list take left presses first (game/app/window.py asks)
-    def ui_press(self, x: float, y: float) -> bool:
-        """A left press at framebuffer pixel (x, y): True when the UI takes it."""
+    def ui_press(self, x: float, y: float, button: str = "LEFT") -> bool:
+        """A press at framebuffer pixel (x, y): True when the UI takes it."""
         self.world.activate()
-        return self.ui.press(x, y)
+        return self.ui.press(x, y, button)
+
+    def ui_wheel(self, x: float, y: float, notches: float) -> bool:
+        """The wheel over (x, y): True when the UI (the curve view) takes it."""
+        self.world.activate()
+        return self.ui.wheel(x, y, notches)
 
     def ui_drag(self, x: float, y: float) -> None:
         self.world.activate()

@@ -35,8 +35,9 @@ TITLE = "Skeletal animation viewer"
 _BUTTONS = {pyglet.window.mouse.LEFT: "LEFT", pyglet.window.mouse.MIDDLE: "MIDDLE",
             pyglet.window.mouse.RIGHT: "RIGHT"}
 QUIT_KEYS = frozenset(bindings.keys_for("app.quit"))
-# the button whose presses the viewer's UI may claim (timeline, clip name, clip list)
-UI_BUTTONS = frozenset(button for action in ("timeline.jump", "timeline.scrub", "timeline.clip_list")
+# the buttons whose presses the viewer's UI may claim (timeline, clip name, clip list, curve view)
+UI_BUTTONS = frozenset(button for action in ("timeline.jump", "timeline.scrub", "timeline.clip_list",
+                                             "curves.scrub", "curves.pan")
                        for button in bindings.keys_for(action))
 
 
@@ -184,7 +185,7 @@ class ViewerWindow:
         self.window, self.viewer, self.renderer = window, viewer, renderer
         self.clock = clock
         self._last = None
-        self._ui_captured = False       # a left press the viewer's UI took, until its release
+        self._ui_captured = None        # the button of a press the viewer's UI took, until its release
         self._titled = None             # the path the title names
         self._reported = set()          # (where, type, message) already logged
         window.report = self.report
@@ -235,10 +236,10 @@ class ViewerWindow:
     @_guarded
     def on_mouse_press(self, x, y, button, modifiers):
         fx, fy = self._framebuffer(x, y)
-        if _button_name(button) in UI_BUTTONS:
+        if _button_name(button) in UI_BUTTONS and self._ui_captured is None:
             ui_press = self._ui("ui_press")
-            if ui_press is not None and ui_press(fx, fy):
-                self._ui_captured = True            # the timeline has it: no camera, no click
+            if ui_press is not None and ui_press(fx, fy, _button_name(button)):
+                self._ui_captured = _button_name(button)   # the UI has it: no camera, no click
                 self.viewer.input.mouse_motion(fx, fy)
                 return pyglet.event.EVENT_HANDLED
         name = _button_name(button)
@@ -248,7 +249,7 @@ class ViewerWindow:
     @_guarded
     def on_mouse_release(self, x, y, button, modifiers):
         fx, fy = self._framebuffer(x, y)
-        if _button_name(button) in UI_BUTTONS and self._ui_captured:
+        if self._ui_captured is not None and _button_name(button) == self._ui_captured:
             self._end_ui(fx, fy)
             return pyglet.event.EVENT_HANDLED
         name = _button_name(button)
@@ -259,8 +260,8 @@ class ViewerWindow:
     def on_mouse_drag(self, x, y, dx, dy, buttons, modifiers):
         fx, fy = self._framebuffer(x, y)
         names = {name for button, name in _BUTTONS.items() if buttons & button}
-        if self._ui_captured and names & UI_BUTTONS:
-            names -= UI_BUTTONS
+        if self._ui_captured in names:
+            names -= {self._ui_captured}
             ui_drag = self._ui("ui_drag")
             if ui_drag is not None:
                 ui_drag(fx, fy)
@@ -272,17 +273,20 @@ class ViewerWindow:
 
     @_guarded
     def on_mouse_scroll(self, x, y, scroll_x, scroll_y):
+        ui_wheel = self._ui("ui_wheel")
+        if ui_wheel is not None and ui_wheel(*self._framebuffer(x, y), scroll_y):
+            return pyglet.event.EVENT_HANDLED        # the curve view zoomed
         self.viewer.input.scroll(scroll_y)
 
     def _end_ui(self, fx, fy):
-        self._ui_captured = False
+        self._ui_captured = None
         ui_release = self._ui("ui_release")
         if ui_release is not None:
             ui_release(fx, fy)
 
     def _lost_focus(self):
         """No stuck keys, buttons or UI drag after alt-tab."""
-        if self._ui_captured:
+        if self._ui_captured is not None:
             state = self.viewer.input
             self._end_ui(state.mouse_x or 0.0, state.mouse_y or 0.0)
         self.viewer.input.release_all()

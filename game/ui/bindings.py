@@ -168,6 +168,20 @@ _ROWS = (
      "the inspector panel of the selected joint (VQS, Euler angles)", (("ui.inspector", "I"),)),
     ("selection", "", "motion trail of the selected joint (+-1 s)",
      "the motion trail of the selected joint (the past and the next second)", (("ui.trail", "T"),)),
+    ("selection", "", "curve view: the selected joint's channels over the clip",
+     "the curve view above the timeline: the selected joint's channels over the clip (Euler "
+     "angles unwrapped, quaternion, translation, angular speed, morph weights), key ticks and "
+     "flip marks", (("ui.curves", "CTRL+E"),)),
+    ("selection", "", "curve view: next channels / pin the joint",
+     "curve view: show the next channels (Euler, quaternion, translation, speed, weights) / pin "
+     "the selected joint (its curves stay, in their own colour)",
+     (("curves.mode", "CTRL+D"), ("curves.pin", "CTRL+P"))),
+    ("selection", "", "curve view: zoom time / pan", "curve view: the wheel zooms time, a right "
+     "drag pans", (("curves.zoom", _mouse("WHEEL", "turn", "curve view")),
+                   ("curves.pan", _mouse("RIGHT", "drag", "curve view")))),
+    ("selection", "", "curve view: scrub (pauses); its top edge: resize",
+     "curve view: a click or drag scrubs (pauses); dragging its top edge resizes it",
+     (("curves.scrub", _mouse(input_state.CLICK_BUTTON, "drag", "curve view")),)),
     # --- overlays
     ("overlays", "", "mesh (skinned on the GPU)", None, (("overlay.mesh", "M"),)),
     ("overlays", "", "mesh wireframe / x-ray skeleton",

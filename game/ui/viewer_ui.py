@@ -38,11 +38,13 @@ from game.anim.pose_store import PoseStore
 from game.core import topology
 from game.core.model import Model
 from game.ui import bindings, camera_math, inspector, picking, timeline
+from game.ui.curve_view import CurveData, CurveView
 
 NAVIGATION = bindings.key_map({"select.parent": "parent", "select.child": "child",
                                "select.previous_sibling": "previous", "select.next_sibling": "next"})
 # key -> action, for the other keys the UI takes
-ACTIONS = bindings.actions_by_key(("clip.list", "ui.inspector", "ui.trail", "clip.crossfade"))
+ACTIONS = bindings.actions_by_key(("clip.list", "ui.inspector", "ui.trail", "clip.crossfade",
+                                   "ui.curves", "curves.mode", "curves.pin"))
 FLIP_HIGHLIGHT_SECONDS = 0.1   # a joint is highlighted this close (s) to one of its flips
 PANEL_EVERY_FRAMES = 6         # the inspector's text is laid out again at most this often
 TRAIL_SPAN = 1.0               # seconds before and after now
@@ -58,6 +60,7 @@ class ModelUi:
         self.rows = timeline.clip_rows(model)
         self.tree = inspector.visible_tree(model.skeleton)
         self.trails = trail.TrailSampler(model, library)
+        self.curves = CurveData(model, library, self.flips)      # the curve view's channels
 
 
 @dataclass(frozen=True)
@@ -89,6 +92,7 @@ class ViewerUi:
         self.list_layout: timeline.ClipListLayout | None = None
         self.clip_list = timeline.ClipListState(0)
         self.scrub = timeline.Scrub()
+        self.curve_view = CurveView()
         self.inspector_shown = False
         self.trail_shown = False
         self.user_selected = False
@@ -127,6 +131,9 @@ class ViewerUi:
         self.user_selected = self.inspector_shown = False
         self.clip_list = timeline.ClipListState(len(data.model.clips))
         self.scrub.cancel()
+        shown = self.curve_view.shown
+        self.curve_view.install(data.model)
+        self.curve_view.shown = shown
         self._ticks_for = None
         self._size = None
         self._panel = ([], None, -PANEL_EVERY_FRAMES)
@@ -197,6 +204,14 @@ class ViewerUi:
             self.inspector_shown = not self.inspector_shown
         elif action == "ui.trail":
             self.trail_shown = not self.trail_shown
+        elif action == "ui.curves":
+            self.curve_view.toggle()
+        elif action == "curves.mode" and self.data is not None:
+            self.curve_view.shown = True
+            self.curve_view.cycle_mode(self.data.model)
+        elif action == "curves.pin" and self.selected_joint() >= 0:
+            self.curve_view.shown = True
+            self.curve_view.toggle_pin(self.selected_joint())
         elif action == "clip.crossfade":
             store = self.context.store
             later = [c for c in crossfade.CYCLE if c > store.crossfade + 1e-9]
@@ -209,10 +224,35 @@ class ViewerUi:
         """Every character plays ``clip`` from its start (crossfaded)."""
         self.context.play_clip(clip)
 
-    def press(self, x: float, y: float) -> bool:
-        """A left press: True when the timeline or the clip list takes it."""
+    def curve_layout(self):
+        """The curve view's layout above the timeline, or None while hidden."""
+        return self.curve_view.layout(self.layout)
+
+    def curve_frame(self):
+        """(layout, :class:`game.ui.curve_view.CurveFrame`) of this frame, or None."""
+        playback, layout = self.playback(), self.curve_layout()
+        if playback is None or layout is None or self.data is None:
+            return None
+        clip = len(self.data.model.clips) if playback.rest else playback.clip
+        frame = self.curve_view.frame(self.data.curves, layout, clip, playback.seconds,
+                                      self.selected_joint())
+        return None if frame is None else (layout, frame)
+
+    def press(self, x: float, y: float, button: str = "LEFT") -> bool:
+        """A press: True when the curve view, the timeline or the clip list
+        takes it (only the curve view takes other buttons than the left one:
+        a drag there pans)."""
         playback = self.playback()
         if self.layout is None or playback is None:
+            return False
+        taken = self.curve_view.press(self.curve_layout(), x, y, playback.duration,
+                                      playback.playing, button)
+        if taken is not None:
+            if taken.seconds is not None:
+                playback.playing = False
+                playback.seconds = taken.seconds
+            return True
+        if button != "LEFT":
             return False
         if self.clip_list.is_open:
             inside = self.list_layout is not None and self.list_layout.panel.contains(x, y)
@@ -234,10 +274,29 @@ class ViewerUi:
         return True
 
     def drag(self, x: float, y: float) -> None:
+        if self.curve_view.dragging is not None:
+            self._curve_to(self.curve_view.drag, x, y)
+            return
         self._scrub_to(self.scrub.drag, x)
 
     def release(self, x: float, y: float) -> None:
+        if self.curve_view.dragging is not None:
+            self._curve_to(self.curve_view.release, x, y)
+            return
         self._scrub_to(self.scrub.release, x)
+
+    def wheel(self, x: float, y: float, notches: float) -> bool:
+        """The wheel over (x, y): True when the curve view zoomed (else the camera's)."""
+        playback = self.playback()
+        return playback is not None and self.curve_view.wheel(self.curve_layout(), x, y, notches,
+                                                               playback.duration)
+
+    def _curve_to(self, step, x: float, y: float) -> None:
+        playback = self.playback()
+        if playback is not None:
+            seconds = step(self.curve_layout(), x, y, playback.duration)
+            if seconds is not None:
+                playback.seconds = seconds
 
     def _scrub_to(self, step, x: float) -> None:
         """A drag or release of the scrub at framebuffer x: the first character goes there."""

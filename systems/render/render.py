@@ -15,7 +15,7 @@ The passes, in order, each in its own module:
   over everything (:mod:`.skeleton`).
 * 2D, framebuffer pixels: joint name labels, HUD, status line (loading,
   errors), help (:mod:`.text`); the inspection UI: timeline, inspector
-  panel, clip list (:mod:`.ui_draw`).
+  panel, clip list (:mod:`.ui_draw`), the curve view (:mod:`.curves_draw`).
 
 One buffer per kind, rebuilt from the packed world matrices each frame.
 What is kept per character group lives in this system's
@@ -35,6 +35,7 @@ from game.anim.pose_store import PoseStore
 from game.ui import camera_math, text_layout
 from systems import stages
 from systems.render import gl_draw
+from systems.render.curves_draw import CurveDraw
 from systems.render.ghosts import GhostPass
 from systems.render.lines import LinesPass
 from systems.render.meshes import MeshLook, MeshPass
@@ -58,6 +59,7 @@ class RenderSystem:
         self.store = store
         self.window = window
         self.ui_draw: UiDraw | None = None      # made at the first frame with a ViewerUi
+        self.curve_draw: CurveDraw | None = None    # ... and at the first with the curve view shown
         self.lines = LinesPass()
         self.skeleton = SkeletonPass(self.lines.program)
         self.meshes = MeshPass()
@@ -103,6 +105,11 @@ class RenderSystem:
             if self.ui_draw is None:
                 self.ui_draw = UiDraw(self.window)
             self.ui_draw.draw_viewer_ui(ui, width, height, placed.boxes.get("panel"), placed.lines.get("panel", []))
+            curves = ui.curve_frame()
+            if curves is not None:
+                if self.curve_draw is None:
+                    self.curve_draw = CurveDraw(self.ui_draw)
+                self.curve_draw.draw(*curves, width, height)
 
     def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray, ui) -> None:
         """The depth-tested passes, in their order (``view_proj``: world -> clip)."""
@@ -129,7 +136,14 @@ class RenderSystem:
 
 def _text_floor(ui) -> float | None:
     """The lowest pixel row the text blocks may use: above the open clip
-    list (plus the layout's margin), else None (above the timeline)."""
-    if ui is None or not ui.clip_list.is_open or ui.list_layout is None:
+    list and the curve view (plus the layout's margin), else None (above
+    the timeline)."""
+    if ui is None:
         return None
-    return ui.list_layout.panel.top + text_layout.MARGIN
+    tops = []
+    if ui.clip_list.is_open and ui.list_layout is not None:
+        tops.append(ui.list_layout.panel.top)
+    curves = ui.curve_layout() if ui.layout is not None else None
+    if curves is not None:
+        tops.append(curves.top)
+    return max(tops) + text_layout.MARGIN if tops else None

@@ -48,14 +48,15 @@ class FakeViewer:
 
 
 class TimelineViewer(FakeViewer):
-    """Takes left presses below y = 50 framebuffer pixels."""
+    """Takes left presses below y = 50 framebuffer pixels (and right ones
+    there too: the curve view's pan)."""
 
     def __init__(self):
         super().__init__()
         self.calls = []
 
-    def ui_press(self, x, y):
-        self.calls.append(("press", x, y))
+    def ui_press(self, x, y, button="LEFT"):
+        self.calls.append(("press", x, y) if button == "LEFT" else ("press", x, y, button))
         return y < 50
 
     def ui_drag(self, x, y):

@@ -51,12 +51,17 @@ ORIGINAL_KEYS = {
 ADDED_KEYS = {"overlay.profile": ("F3",), "app.dismiss": ("BACKSPACE",),
               "ghosts.toggle": ("CTRL+G",), "ghosts.fewer": ("CTRL+COMMA",),
               "ghosts.more": ("CTRL+PERIOD",), "ghosts.step_down": ("CTRL+BRACKETLEFT",),
-              "ghosts.step_up": ("CTRL+BRACKETRIGHT",), "ghosts.unit": ("CTRL+F",)}
+              "ghosts.step_up": ("CTRL+BRACKETRIGHT",), "ghosts.unit": ("CTRL+F",),
+              "ui.curves": ("CTRL+E",), "curves.mode": ("CTRL+D",), "curves.pin": ("CTRL+P",)}
 ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
     "camera.look": ("RIGHT", "drag", ""), "camera.orbit": ("LEFT", "drag", ""),
     "camera.pan": ("MIDDLE", "drag", ""), "camera.zoom": ("WHEEL", "turn", ""),
     "timeline.jump": ("LEFT", "click", "timeline"), "timeline.scrub": ("LEFT", "drag", "timeline"),
     "timeline.clip_list": ("LEFT", "click", "clip name"), "select.pick": ("LEFT", "click", ""),
+}
+ADDED_MOUSE = {         # (issue 14) the curve view
+    "curves.zoom": ("WHEEL", "turn", "curve view"), "curves.pan": ("RIGHT", "drag", "curve view"),
+    "curves.scrub": ("LEFT", "drag", "curve view"),
 }
 
 
@@ -64,7 +69,7 @@ ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
 
 def test_the_keys_are_the_ones_the_viewer_always_had():
     assert {b.action: b.keys for b in KEYS} == {**ORIGINAL_KEYS, **ADDED_KEYS}
-    assert {b.action: (b.keys[0], b.gesture, b.place) for b in MOUSE} == ORIGINAL_MOUSE
+    assert {b.action: (b.keys[0], b.gesture, b.place) for b in MOUSE} == {**ORIGINAL_MOUSE, **ADDED_MOUSE}
     assert [b.action for b in BINDINGS if b.device == "drop"] == ["app.open"]
 
 
@@ -193,7 +198,7 @@ def test_the_dispatch_tables_are_the_tables_keys():
                                            "RETURN", "ESCAPE"}
     assert viewer_ui.NAVIGATION == {"CTRL+UP": "parent", "CTRL+DOWN": "child", "CTRL+LEFT": "previous",
                                     "CTRL+RIGHT": "next"}
-    assert set(viewer_ui.ACTIONS) == {"TAB", "I", "T", "O"}
+    assert set(viewer_ui.ACTIONS) == {"TAB", "I", "T", "O", "CTRL+E", "CTRL+D", "CTRL+P"}
     from systems.animation import ghosts
     assert ghosts.ACTIONS == {"CTRL+G": "ghosts.toggle", "CTRL+COMMA": "ghosts.fewer",
                               "CTRL+PERIOD": "ghosts.more", "CTRL+BRACKETLEFT": "ghosts.step_down",
@@ -222,7 +227,9 @@ def _state(viewer):
             (playback.clip, round(playback.seconds, 9), playback.speed, playback.playing, playback.loop),
             (store.crossfade, store.in_place), store.ghosts.settings, viewer.crowd_size,
             viewer._loading_path, viewer.status,
-            (ui.clip_list.is_open, ui.clip_list.highlight, ui.inspector_shown, ui.trail_shown))
+            (ui.clip_list.is_open, ui.clip_list.highlight, ui.inspector_shown, ui.trail_shown),
+            (ui.curve_view.shown, ui.curve_view.mode, tuple(sorted(ui.curve_view.pins.items())),
+             ui.curve_view.window(playback.duration), ui.curve_view.height_share))
 
 
 def _select_joint_with(viewer, test):
@@ -397,6 +404,8 @@ def _mouse_effect(viewer, action):
         assert after == (picked, True, True)
         return before, after
     playback = viewer.playback()
+    if action.startswith("curves."):
+        return _curve_effect(viewer, action)
     before = (playback.seconds, ui.clip_list.is_open)
     if action == "timeline.jump":
         x, y = layout.axis_left + 0.75 * (layout.axis_right - layout.axis_left), layout.bar.y + 5
@@ -410,6 +419,27 @@ def _mouse_effect(viewer, action):
     elif action == "timeline.clip_list":
         assert viewer.ui_press(layout.clip_name.x + 5, layout.clip_name.y + 5)
     return before, (playback.seconds, ui.clip_list.is_open)
+
+
+def _curve_effect(viewer, action):
+    """The curve view's mouse bindings: the wheel zooms its time window, a
+    right drag pans it (zoomed in first), a left drag on it scrubs."""
+    ui, playback = viewer.ui, viewer.playback()
+    ui.curve_view.shown = True
+    layout = ui.curve_layout()
+    plot = layout.plot
+    x, y = plot.x + plot.width / 2, plot.y + plot.height / 2
+    if action == "curves.pan":
+        assert viewer.ui_wheel(x, y, 3.0)
+    before = (ui.curve_view.window(playback.duration), round(playback.seconds, 9))
+    if action == "curves.zoom":
+        assert viewer.ui_wheel(x, y, 2.0)
+    else:
+        button = "RIGHT" if action == "curves.pan" else "LEFT"
+        assert viewer.ui_press(x, y, button)
+        viewer.ui_drag(x - 120, y)
+        viewer.ui_release(x - 120, y)
+    return before, (ui.curve_view.window(playback.duration), round(playback.seconds, 9))
 
 
 @pytest.mark.parametrize("action", [b.action for b in MOUSE])

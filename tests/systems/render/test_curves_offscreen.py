@@ -59,3 +59,41 @@ def test_curves_are_drawn_in_the_panel_and_cached(window, scene):
     _draw(window, draw, layout, other)
     assert draw.builds == builds + 1
     draw.delete()
+
+
+def test_the_viewer_draws_the_curve_view_above_the_timeline(window):
+    """Ctrl+E in the real viewer and renderer: the panel appears above the
+    timeline with the selected joint's curves, and the HUD stays clear of it."""
+    import pyglet
+
+    from game.app.viewer import Viewer
+    from systems.render.render import RenderSystem
+    viewer = Viewer(BVH, synchronous=True)
+    try:
+        renderer = RenderSystem(viewer.world.store, window)
+        viewer.playback().playing = False
+
+        def frame():
+            viewer.step_once(0.0)
+            window.switch_to()
+            renderer.draw(*SIZE, viewer.hud_text(), "", viewer.ui)
+            data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data().get_data(
+                "RGBA", SIZE[0] * 4)
+            return np.frombuffer(data, np.uint8).reshape(SIZE[1], SIZE[0], 4)[..., :3].astype(int)
+
+        without = frame()
+        viewer.input.press("CTRL+E")
+        viewer.step_once(0.0)
+        viewer.input.release("CTRL+E")
+        assert viewer.ui.curve_view.shown
+        with_curves = frame()
+        layout = viewer.ui.curve_layout()
+        band = slice(int(layout.panel.y) + 2, int(layout.panel.top) - 2)
+        changed = np.abs(with_curves[band] - without[band]).sum(axis=2) > 30
+        assert changed.mean() > 0.5                                   # the panel covers its band
+        curve = viewer.ui.curve_frame()[1].geometry.curves[0]
+        from systems.render.curves_draw import rgba
+        colour = np.asarray(rgba(curve.colour)[:3], float)
+        assert (np.abs(with_curves[band] - colour).sum(axis=2) < 40).sum() > 30
+    finally:
+        viewer.close()
