@@ -36,7 +36,8 @@ from game.core.errors import ModelError, ViewerError
 from game.core.model import Model
 from game.ui import bindings, camera_math, hud
 from game.ui.viewer_ui import ModelUi, UiContext, ViewerUi
-from systems.animation import ghosts as ghost_system, root_motion
+from systems.animation import ghosts as ghost_system
+from systems.animation import root_motion
 from systems.control import camera_control, overlay_control, playback_control, ui_input
 
 STEP = 1.0 / 120.0
