@@ -65,6 +65,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--inspector", action="store_true",
                         help="show the inspector panel (the selected joint, its morph weights; "
                              "a model without joints: its morph weights)")
+    parser.add_argument("--ghosts", action="store_true",
+                        help="show the ghosts (onion skin) from the start (Ctrl+G in the window)")
+    parser.add_argument("--curves", action="store_true",
+                        help="show the curve view from the start (Ctrl+E in the window)")
     parser.add_argument("--compare", metavar="B",
                         help="compare the model with model B (joints matched by name); with --json: "
                              "print the report (matched joints, errors per time and joint), then exit")
@@ -136,18 +140,20 @@ def run(argv: list[str]) -> int:
         from game.app import record
         record.record(args.model, args.record, (args.fps if args.fps is not None else record.DEFAULT_FPS), args.start, args.end,
                       parse_size(args.size), args.clip, args.crowd, select=args.select,
-                      inspector=args.inspector, progress=record.terminal_progress())
+                      inspector=args.inspector, progress=record.terminal_progress(),
+                      **_view_options(args))
         return 0
     if args.screenshot:
         from game.app import screenshot
         screenshot.screenshot(args.model, args.screenshot, args.time, parse_size(args.size), args.clip,
-                              args.crowd, select=args.select, inspector=args.inspector)
+                              args.crowd, select=args.select, inspector=args.inspector,
+                              **_view_options(args))
         return 0
     if not (args.info or args.export_poses or args.json):
         from game.io.load import check_readable
         check_readable(args.model)
         return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select,
-                           args.inspector)
+                           args.inspector, **_view_options(args))
     from game.io.load import load_model
     model = load_model(args.model)
     model.source = args.model
@@ -161,6 +167,11 @@ def run(argv: list[str]) -> int:
     from game.analysis.info import describe
     sys.stdout.write(describe(model))
     return 0
+
+
+def _view_options(args) -> dict:
+    """What the Viewer shows from the start beyond the selection: ghosts, curve view."""
+    return {"ghosts": args.ghosts, "curves": args.curves}
 
 
 def check_record_args(args) -> None:
@@ -223,7 +234,7 @@ def run_compare(model, clip: int, args, times: list[float] | None) -> int:
 
 
 def _run_window(model: str, clip, crowd: int = 1, crossfade: float = CROSSFADE_SECONDS,
-                select=None, inspector: bool = False) -> int:
+                select=None, inspector: bool = False, **options) -> int:
     hint = ("run it in a desktop session (or under Xvfb), or render offscreen with "
             "--screenshot OUT.png")
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
@@ -232,15 +243,15 @@ def _run_window(model: str, clip, crowd: int = 1, crossfade: float = CROSSFADE_S
         from game.app import window as app  # importing pyglet.window needs the display
     except Exception as exc:
         raise DisplayError("window", f"cannot open a window ({exc}); {hint}") from exc
-    return window_errors(app.run, model, clip, crowd, crossfade, select, inspector)
+    return window_errors(app.run, model, clip, crowd, crossfade, select, inspector, **options)
 
 
-def window_errors(run, *args) -> int:
-    """``run(*args)`` (the window's loop).  An unexpected error escaping it
+def window_errors(run, *args, **kwargs) -> int:
+    """``run(*args, **kwargs)`` (the window's loop).  An unexpected error escaping it
     is about the window, not the model: its traceback is logged
     (game/app/crash_log.py) and it becomes a ViewerError on "window"."""
     try:
-        return run(*args)
+        return run(*args, **kwargs)
     except (ViewerError, KeyboardInterrupt):
         raise
     except Exception as exc:

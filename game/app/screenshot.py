@@ -35,14 +35,17 @@ def save_color_buffer(out: str) -> None:
 
 
 def screenshot(path: str, out: str, seconds: float, size: tuple[int, int], clip_key=None,
-               crowd: int = 1, select: str | None = None, inspector: bool = False) -> None:
+               crowd: int = 1, select: str | None = None, inspector: bool = False,
+               **options) -> None:
     """Render ``path`` at ``seconds`` of its clip (paused, clamped) into
     ``out``, with the timeline (and, for ``select``, that joint's inspector
-    and motion trail; for ``inspector``, the inspector panel)."""
+    and motion trail; for ``inspector``, the inspector panel; ``options``
+    such as ``ghosts`` and ``curves`` go to the Viewer)."""
     window = offscreen_window(*size)
     from game.app.viewer import Viewer
     from systems.render.render import RenderSystem
-    viewer = Viewer(path, clip_key, synchronous=True, crowd=crowd, select=select, inspector=inspector)
+    viewer = Viewer(path, clip_key, synchronous=True, crowd=crowd, select=select, inspector=inspector,
+                    **options)
     try:
         if viewer.error:
             raise viewer.error

@@ -117,11 +117,13 @@ def ghosts_line(settings) -> str:
 class Viewer:
     def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1,
                  crossfade: float = CROSSFADE_SECONDS, select: str | None = None,
-                 kernels: str = "compiled", inspector: bool = False, ghosts: bool = False):
+                 kernels: str = "compiled", inspector: bool = False, ghosts: bool = False,
+                 curves: bool = False):
         """``select``: a joint name to select (with inspector and trail) once loaded;
         ``inspector``: show the inspector panel once loaded (the selected
         joint's, or a model without joints' morph weights); ``ghosts``: the
-        first character's ghosts (onion skin) shown from the start.
+        first character's ghosts (onion skin) shown from the start; ``curves``:
+        the curve view shown once loaded.
         ``kernels`` (KERNEL_MODES): "compiled" the characters always run the
         compiled kernels; "background" the numpy twins until the kernels,
         compiled in a child process from the first model shown on, are
@@ -133,6 +135,7 @@ class Viewer:
         self.path = path
         self._select = select
         self._inspector = inspector
+        self._curves = curves
         self.crowd_size = max(1, int(crowd))
         self.crowd: list[int] = []           # characters beyond the first
         # float32 poses: half the memory traffic
@@ -237,6 +240,9 @@ class Viewer:
         if self._inspector:                  # --inspector: likewise, once
             self.ui.inspector_shown = True
             self._inspector = False
+        if self._curves:                     # --curves: likewise, once
+            self.ui.curve_view.shown = True
+            self._curves = False
 
     def resize_crowd(self, count: int) -> None:
         """Have ``count`` characters of the model on a square grid, each with

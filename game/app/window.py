@@ -338,7 +338,7 @@ def _to_stderr(line: str) -> None:
 
 def start(path: str, clip_key=None, crowd: int = 1, crossfade: float = CROSSFADE_SECONDS,
           select=None, clock=time.perf_counter, visible: bool = True,
-          inspector: bool = False) -> ViewerWindow:
+          inspector: bool = False, **options) -> ViewerWindow:
     """Open the window on ``path`` (loading in the background); errors go to
     stderr as they are shown.  Drive it with pyglet's loop (:func:`run`)."""
     from game.app.viewer import Viewer, window_kernels
@@ -352,7 +352,7 @@ def start(path: str, clip_key=None, crowd: int = 1, crossfade: float = CROSSFADE
         raise DisplayError("window", f"cannot open a window ({exc}); run it in a desktop "
                          "session (or under Xvfb), or render offscreen with --screenshot") from exc
     viewer = Viewer(path, clip_key, crowd=crowd, crossfade=crossfade, select=select, kernels=kernels,
-                    inspector=inspector)
+                    inspector=inspector, **options)
     viewer.on_error = _to_stderr
     renderer = RenderSystem(viewer.world.store, window)
     return ViewerWindow(window, viewer, renderer, clock=clock)
@@ -381,8 +381,10 @@ def _kernels_settled() -> None:
 
 
 def run(path: str, clip_key=None, crowd: int = 1, crossfade: float = CROSSFADE_SECONDS,
-        select=None, inspector: bool = False) -> int:
-    """Open the window on ``path``; return the exit status when it closes."""
-    handlers = start(path, clip_key, crowd, crossfade, select, inspector=inspector)   # pyglet holds handlers weakly
+        select=None, inspector: bool = False, **options) -> int:
+    """Open the window on ``path``; return the exit status when it closes.
+    ``options`` (``ghosts``, ``curves``) go to the Viewer."""
+    handlers = start(path, clip_key, crowd, crossfade, select, inspector=inspector,
+                     **options)   # pyglet holds handlers weakly
     pyglet.app.run(1 / 60)
     return finish(handlers)

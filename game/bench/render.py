@@ -151,6 +151,56 @@ def largest_at_30_fps(path: str, rows: list[dict], frames: int, size) -> tuple[i
     return low, extra
 
 
+CURVES_FILE = "01_01.bvh"      # 2,752 keys per channel: the curve view's target case
+CURVES_BUDGET_MS = 2.0
+
+
+def curve_view_ms(size: tuple[int, int], frames: int = 60) -> dict:
+    """Median milliseconds of the curve view of 01_01.bvh's LeftUpLeg (Euler
+    mode, the whole clip) in a ``size`` framebuffer: a frame that only
+    moves the playhead (the cached geometry) and a frame whose geometry is
+    rebuilt (a new zoom, alternately), each the view's frame plus its drawing,
+    GL finished."""
+    import os
+
+    from game.app.screenshot import offscreen_window
+    window = offscreen_window(*size)             # before anything imports pyglet.gl (headless)
+    from pyglet import gl
+
+    from game.bench.files import ROOT
+    from game.io.load import load_model
+    from game.ui.curve_view import CurveData, CurveView
+    from game.ui.timeline import TimelineLayout
+    from systems.render.curves_draw import CurveDraw
+    from systems.render.ui_draw import UiDraw
+    model = load_model(os.path.join(ROOT, "assets", "models", CURVES_FILE))
+    view, data = CurveView(), CurveData(model)
+    view.install(model)
+    view.toggle()
+    joint = model.skeleton.names.index("LeftUpLeg")
+    layout = view.layout(TimelineLayout(*size))
+    draw = CurveDraw(UiDraw(window))
+    duration = data.duration(0)
+    cached, rebuilt = [], []
+    for k in range(frames + 1):                # the playhead moves, the geometry stays
+        start = time.perf_counter()
+        draw.draw(layout, view.frame(data, layout, 0, (k * 0.1) % duration, joint), *size)
+        gl.glFinish()
+        if k:
+            cached.append(time.perf_counter() - start)
+    for k in range(frames + 1):                # a new zoom each frame: geometry rebuilt
+        view.set_window(0.0, duration * (0.5 + 0.5 * (k % 2)), duration)
+        start = time.perf_counter()
+        draw.draw(layout, view.frame(data, layout, 0, 1.0, joint), *size)
+        gl.glFinish()
+        if k:
+            rebuilt.append(time.perf_counter() - start)
+    draw.delete()
+    window.close()
+    return {"cached_ms": 1e3 * statistics.median(cached), "rebuilt_ms": 1e3 * statistics.median(rebuilt),
+            "keys": int(data.channels(0, joint).times.size)}
+
+
 def print_table(command: str, path: str, counts: list[int], frames: int, size) -> int:
     import os
     rows = [frame_times(path, n, frames, size) for n in counts]
@@ -176,6 +226,12 @@ def print_table(command: str, path: str, counts: list[int], frames: int, size) -
     print(f"target: {first['ghosts']} ghosts within {GHOSTS_BUDGET:g}x of none at {first['characters']} "
           f"character(s): {ghost_ratio(first):.2f}x ({verdict})")
     print(f"holds 30 FPS (frame <= {FRAME_BUDGET_MS:.1f} ms) up to about {best} characters on this machine")
+    curves = curve_view_ms(size)
+    verdict = "met" if curves["cached_ms"] <= CURVES_BUDGET_MS else "NOT met"
+    print(f"curve view ({CURVES_FILE}, LeftUpLeg, {curves['keys']} samples per channel): "
+          f"{curves['cached_ms']:.2f} ms a frame (cached geometry, playhead moving), "
+          f"{curves['rebuilt_ms']:.2f} ms when the zoom changes; target <= {CURVES_BUDGET_MS:g} ms "
+          f"a frame: {verdict}")
     return 0
 
 

@@ -403,3 +403,15 @@ def test_the_align_choices_are_the_comparisons():
     from game.analysis import compare
     from game.app import cli
     assert cli.COMPARE_ALIGNS == compare.ALIGNS
+
+
+def test_ghosts_and_curves_from_the_command_line(tmp_path):
+    """--ghosts and --curves show them from the start (here in a screenshot)."""
+    out = tmp_path / "shot.png"
+    plain = tmp_path / "plain.png"
+    for path, extra in ((out, ["--ghosts", "--curves"]), (plain, [])):
+        result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), ASSET_BVH,
+                                 "--screenshot", str(path), "--time", "3", "--size", "320x180",
+                                 *extra], capture_output=True, text=True, timeout=120)
+        assert result.returncode == 0, result.stderr
+    assert out.read_bytes() != plain.read_bytes()
