@@ -55,9 +55,10 @@ def test_curves_are_drawn_in_the_panel_and_cached(window, scene):
     later = view.frame(data, layout, 0, 6.0, joint)                # only the playhead moves
     _draw(window, draw, layout, later)
     assert later.geometry is frame.geometry and draw.builds == builds
+    assert draw.texture is not None and draw.textures_made == builds   # drawn once, then a texture
     other = view.frame(data, layout, 0, 6.0, model.skeleton.names.index("Head"))
     _draw(window, draw, layout, other)
-    assert draw.builds == builds + 1
+    assert draw.builds == builds + 1 and draw.textures_made == builds + 1
     draw.delete()
 
 
