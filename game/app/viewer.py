@@ -16,6 +16,7 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import os
+import subprocess
 from dataclasses import dataclass
 
 import esper
@@ -45,6 +46,7 @@ STEP = 1.0 / 120.0
 RELOAD_KEYS = frozenset(bindings.keys_for("app.reload"))
 CROWD_ADD_KEYS = frozenset(bindings.keys_for("app.crowd_add"))
 CROWD_REMOVE_KEYS = frozenset(bindings.keys_for("app.crowd_remove"))
+RECORD_KEYS = frozenset(bindings.keys_for("app.record"))
 DISMISS_KEYS = frozenset(bindings.keys_for("app.dismiss"))     # read by tick: the error goes
 
 
@@ -134,6 +136,8 @@ class Viewer:
         self._trace = startup_trace.StartupTrace() if startup_trace.enabled() else None
         self.path = path
         self._select = select
+        self._recording = None               # (process, output path) of the record key's recording
+        self.record_runner = subprocess.Popen     # how it is started (tests give another)
         self._inspector = inspector
         self._curves = curves
         self.crowd_size = max(1, int(crowd))
@@ -272,6 +276,52 @@ class Viewer:
         """The window's size changed (window pixels): F (and the first
         framing) fit this aspect; panning scales with this height."""
         self.camera_system.set_viewport(width, height)
+        self.viewport = (int(width), int(height))
+
+    # --- the record key: the clip to a video next to the model, in the background
+    def record_clip(self) -> str | None:
+        """Record the first character's clip as the window shows it (its size,
+        crowd, selection, inspector, ghosts, curve view) to an MP4 next to the
+        model, in a background process (``main.py --record``: the window keeps
+        playing); the status line says where, and when it is done.  Returns
+        the output path, None when there is nothing to record or one runs."""
+        playback = self.playback()
+        if playback is None or (self._recording is not None and self._recording[0].poll() is None):
+            return None
+        from game.app import record_paths as record
+        model = self.model
+        clip_name = model.clips[playback.clip].name if not playback.rest and model.clips else None
+        out = record.output_next_to(self.path, clip_name)
+        width, height = (max(2, v - v % 2) for v in getattr(self, "viewport", (1280, 720)))
+        joint = self.ui.selected_joint()
+        command = record.window_command(
+            self.path, out, playback.clip if not playback.rest else 0, (width, height),
+            crowd=self.crowd_size, inspector=self.ui.inspector_shown,
+            select=model.skeleton.names[joint] if self.ui.user_selected and joint >= 0 else None)
+        command += ["--ghosts"] * self.world.store.ghosts.settings.shown
+        command += ["--curves"] * self.ui.curve_view.shown
+        try:
+            process = self.record_runner(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                         stderr=subprocess.PIPE, text=True)
+        except OSError as exc:
+            self.show_error(f"{out}: cannot start the recording ({exc})")
+            return None
+        self._recording = (process, out)
+        self.status = f"recording {os.path.basename(out)} in the background ..."
+        return out
+
+    def _poll_recording(self) -> None:
+        """A background recording that ended: where it went, or its one-line error."""
+        if self._recording is None or self._recording[0].poll() is None:
+            return
+        process, out = self._recording
+        self._recording = None
+        errors = (process.communicate()[1] or "").strip().splitlines()
+        if process.returncode == 0:
+            self.status = f"recorded {out}"
+        else:
+            self.show_error(errors[-1].removeprefix("main.py: error: ") if errors else
+                            f"{out}: recording failed (exit status {process.returncode})")
 
     def select_joint(self, name: str) -> None:
         """Select the visible joint called ``name`` (its inspector and trail
@@ -328,6 +378,9 @@ class Viewer:
             self.open(path)
         if self._take_keys(RELOAD_KEYS):
             self.reload()
+        if self._take_keys(RECORD_KEYS):
+            self.record_clip()
+        self._poll_recording()
         if self.character is not None:
             change = bindings.CROWD_STEP * (sum(k in CROWD_ADD_KEYS for k in self.input.pressed)
                                             - sum(k in CROWD_REMOVE_KEYS for k in self.input.pressed))

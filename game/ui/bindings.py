@@ -220,6 +220,9 @@ _ROWS = (
      (("app.crowd_remove", "COMMA"), ("app.crowd_add", "PERIOD"))),
     ("file", "", "open it (the current model stays if it fails)",
      "open it (if it fails, the error shows and the current model stays)", (("app.open", _DROP),)),
+    ("file", "", "record the clip to an MP4 next to the model",
+     "record the clip as the window shows it to an MP4 next to the model, in the background "
+     "(`--record` does it from the command line)", (("app.record", "CTRL+S"),)),
     ("file", "", "dismiss the error message", "dismiss the error message (it stays until then, "
      "or until the next message replaces it)", (("app.dismiss", "BACKSPACE"),)),
     ("file", "", "quit (closes the clip list first when open)", None, (("app.quit", "ESCAPE"),)),

@@ -351,3 +351,61 @@ def test_the_viewer_can_start_with_the_ghosts_on():
         assert v.world.store.ghosts.settings.shown and v.world.store.ghosts.count == 6
     finally:
         v.close()
+
+
+TINY_BVH = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  End Site
+  {
+    OFFSET 0 1 0
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.1
+0 0 0 0 0 0
+1 0 0 0 45 0
+2 0 0 0 90 0
+"""
+
+
+def test_the_record_key_records_the_clip_next_to_the_model(tmp_path):
+    """Ctrl+S: main.py --record runs in the background with what the window
+    shows; the status says where the file went when it is done."""
+    model = tmp_path / "tiny.bvh"
+    model.write_text(TINY_BVH)
+    v = Viewer(str(model), synchronous=True)
+    try:
+        v.set_viewport(161, 91)                         # odd sizes become even for MP4
+        v.ui.curve_view.shown = True
+        out = v.record_clip()
+        assert out == str(tmp_path / "tiny_Motion.mp4")
+        process, _ = v._recording
+        assert "--record" in process.args and "160x90" in process.args and "--curves" in process.args
+        assert v.status == "recording tiny_Motion.mp4 in the background ..."
+        assert v.record_clip() is None                  # one at a time
+        process.wait(timeout=120)
+        v._poll_recording()
+        assert v.status == f"recorded {out}" and os.path.getsize(out) > 0
+    finally:
+        v.close()
+
+
+def test_a_failed_recording_shows_its_error(tmp_path):
+    model = tmp_path / "tiny.bvh"
+    model.write_text(TINY_BVH)
+    v = Viewer(str(model), synchronous=True)
+    try:
+        v.set_viewport(160, 90)
+        import subprocess as sp
+        v.record_runner = lambda command, **kw: sp.Popen(
+            [sys.executable, "-c", "import sys; sys.exit('main.py: error: out.mp4: no encoder')"], **kw)
+        v.record_clip()
+        v._recording[0].wait(timeout=60)
+        v._poll_recording()
+        assert v.status == "error: out.mp4: no encoder"
+    finally:
+        v.close()

@@ -52,7 +52,8 @@ ADDED_KEYS = {"overlay.profile": ("F3",), "app.dismiss": ("BACKSPACE",),
               "ghosts.toggle": ("CTRL+G",), "ghosts.fewer": ("CTRL+COMMA",),
               "ghosts.more": ("CTRL+PERIOD",), "ghosts.step_down": ("CTRL+BRACKETLEFT",),
               "ghosts.step_up": ("CTRL+BRACKETRIGHT",), "ghosts.unit": ("CTRL+F",),
-              "ui.curves": ("CTRL+E",), "curves.mode": ("CTRL+D",), "curves.pin": ("CTRL+P",)}
+              "ui.curves": ("CTRL+E",), "curves.mode": ("CTRL+D",), "curves.pin": ("CTRL+P",),
+              "app.record": ("CTRL+S",)}
 ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
     "camera.look": ("RIGHT", "drag", ""), "camera.orbit": ("LEFT", "drag", ""),
     "camera.pan": ("MIDDLE", "drag", ""), "camera.zoom": ("WHEEL", "turn", ""),
@@ -254,12 +255,27 @@ def _setup(viewer, action):
         viewer.ui.user_selected = True             # K shows the selected joint's weights
     if action == "app.dismiss":
         viewer.show_error("an error to dismiss")
+    if action == "app.record":                     # no real recording here (tests/app/test_viewer.py)
+        viewer.record_runner = _FinishedProcess
     if action == "select.parent":
         _select_joint_with(viewer, lambda tree, j: tree.parent[j] >= 0)
     if action == "select.child":
         _select_joint_with(viewer, lambda tree, j: tree.children.get(j))
     if action.endswith("_sibling"):
         _select_joint_with(viewer, lambda tree, j: len(tree.siblings(j)) > 1)
+
+
+class _FinishedProcess:
+    """A recording process that has already succeeded."""
+
+    def __init__(self, command, **kwargs):
+        self.command, self.returncode = command, 0
+
+    def poll(self):
+        return 0
+
+    def communicate(self):
+        return "", ""
 
 
 WINDOW_ONLY = {"app.quit"}      # the window closes itself (game/app/window.py: QUIT_KEYS)
