@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from game.anim import posing
+from game.anim import clock, posing
 from game.anim.clip_library import ClipLibrary
 from game.core.model import Model
 
@@ -33,12 +33,7 @@ def sample_times(seconds: float, duration: float, span: float, samples: int, loo
         return np.zeros(count), offsets
     now = min(max(float(seconds), 0.0), duration)
     raw = now + offsets
-    if loop:
-        wrapped = np.mod(raw, duration)
-        wrapped = np.where(wrapped >= duration, 0.0, wrapped)     # mod of a tiny negative
-        times = np.where((raw >= 0.0) & (raw <= duration), raw, wrapped)
-    else:
-        times = np.clip(raw, 0.0, duration)
+    times = clock.clip_times(raw, duration, loop)
     return times, offsets
 
 

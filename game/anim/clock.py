@@ -60,3 +60,17 @@ def advance(group: CharacterGroup, dt: float, reference: bool | None = None) -> 
     clamped = np.clip(seconds, 0.0, duration)
     group.seconds[:] = np.where(group.loop & playing & (duration > 0), wrapped, clamped)
     group.written[:] = group.seconds
+
+
+def clip_times(raw: np.ndarray, duration: float, loop: bool) -> np.ndarray:
+    """Clip times of the moments ``raw`` (seconds, possibly outside the
+    clip) around a character at time now: wrapped into [0, duration) when
+    ``loop`` (times already inside [0, duration] stay as they are, the end
+    included), else clamped to [0, duration].  ``duration`` > 0.  Shared by
+    the motion trail and the ghosts."""
+    raw = np.asarray(raw, np.float64)
+    if not loop:
+        return np.clip(raw, 0.0, duration)
+    wrapped = np.mod(raw, duration)
+    wrapped = np.where(wrapped >= duration, 0.0, wrapped)     # mod of a tiny negative
+    return np.where((raw >= 0.0) & (raw <= duration), raw, wrapped)

@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from game.anim import posing, root_motion
+from game.anim import clock, posing, root_motion
 from game.anim.pose_store import CharacterGroup
 
 DEFAULT_COUNT = 3            # ghosts before and after now: Maya's default (3 and 3)
@@ -142,12 +142,7 @@ def ghost_times(seconds: float, duration: float, loop: bool, speed: float, count
     k = np.repeat(np.arange(1, count + 1), 2)                    # nearest first, past before future
     offsets = np.tile([-1.0, 1.0], count) * k * step
     raw = now + direction * offsets
-    if loop:
-        wrapped = np.mod(raw, duration)
-        wrapped = np.where(wrapped >= duration, 0.0, wrapped)     # mod of a tiny negative
-        times = np.where((raw >= 0.0) & (raw <= duration), raw, wrapped)
-    else:
-        times = np.clip(raw, 0.0, duration)
+    times = clock.clip_times(raw, duration, loop)
     kept = _distinct(times, now, duration, loop)
     order = kept[::-1]                                            # farthest first
     return GhostTimes(times[order], offsets[order], offsets[order] < 0, fade(k[order], count))
