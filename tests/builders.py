@@ -58,3 +58,38 @@ def axis_angle(axis, degrees):
     axis = axis / np.linalg.norm(axis)
     half = np.radians(degrees) / 2
     return np.concatenate([[np.cos(half)], np.sin(half) * axis])
+
+
+# --- BVH text: a real file's motion edited by a test ------------------------------------------
+
+def read_bvh(path):
+    """(lines up to 'Frame Time:', {joint: {channel: column}}, frames (F, C) float64) of a BVH file."""
+    with open(path) as handle:
+        lines = handle.read().splitlines()
+    motion = lines.index("MOTION")
+    columns, column, joint = {}, 0, None
+    for line in lines[:motion]:
+        words = line.split()
+        if words[:1] and words[0] in ("ROOT", "JOINT"):
+            joint = words[1]
+        elif words[:1] == ["CHANNELS"]:
+            columns[joint] = {name: column + k for k, name in enumerate(words[2:])}
+            column += int(words[1])
+    frames = np.array([[float(v) for v in line.split()] for line in lines[motion + 3:] if line.strip()])
+    return lines[:motion + 3], columns, frames
+
+
+def write_bvh(path, head, frames) -> str:
+    """Write ``head`` (:func:`read_bvh`'s lines) and ``frames`` as a BVH file; its path."""
+    body = [" ".join(f"{v:.6f}" for v in row) for row in frames]
+    with open(path, "w") as handle:
+        handle.write("\n".join(head + body) + "\n")
+    return str(path)
+
+
+def edited_bvh(source, path, edit) -> str:
+    """A copy of BVH ``source`` at ``path`` with ``edit(columns, frames)``
+    applied to its motion (``columns[joint][channel]``: a channel's column)."""
+    head, columns, frames = read_bvh(source)
+    edit(columns, frames)
+    return write_bvh(path, head, frames)

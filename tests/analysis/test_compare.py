@@ -29,30 +29,6 @@ TOE_END_OFFSET = (0.0, -0.0, 1.18966)      # End Site OFFSET under LeftToeBase i
 
 # --- BVH text editing -------------------------------------------------------------------------
 
-def read_bvh(path):
-    """(lines up to 'Frame Time:', {joint: {channel: column}}, frames (F, C) float64)."""
-    with open(path) as handle:
-        lines = handle.read().splitlines()
-    motion = lines.index("MOTION")
-    columns, column, joint = {}, 0, None
-    for line in lines[:motion]:
-        words = line.split()
-        if words[:1] and words[0] in ("ROOT", "JOINT"):
-            joint = words[1]
-        elif words[:1] == ["CHANNELS"]:
-            columns[joint] = {name: column + k for k, name in enumerate(words[2:])}
-            column += int(words[1])
-    frames = np.array([[float(v) for v in line.split()] for line in lines[motion + 3:] if line.strip()])
-    return lines[:motion + 3], columns, frames
-
-
-def write_bvh(path, head, frames):
-    body = [" ".join(f"{v:.6f}" for v in row) for row in frames]
-    with open(path, "w") as handle:
-        handle.write("\n".join(head + body) + "\n")
-    return str(path)
-
-
 @pytest.fixture(scope="module")
 def bvh_a():
     from game.io.load import load_model
@@ -62,10 +38,7 @@ def bvh_a():
 def edited(tmp_path, name, edit):
     """Load a copy of 01_01.bvh with ``edit(columns, frames)`` applied to its motion."""
     from game.io.load import load_model
-    head, columns, frames = read_bvh(BVH)
-    frames = frames.copy()
-    edit(columns, frames)
-    return load_model(write_bvh(tmp_path / name, head, frames))
+    return load_model(builders.edited_bvh(BVH, tmp_path / name, edit))
 
 
 # --- names ----------------------------------------------------------------------------------------

@@ -7,6 +7,8 @@ import sys
 import numpy as np
 import pytest
 
+import builders
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -237,24 +239,8 @@ FRAME_SECONDS = 0.0083333          # 01_01.bvh's Frame Time
 
 
 def edited_bvh(path, edit):
-    """A copy of 01_01.bvh with ``edit(columns, frames)`` applied to its
-    motion; ``columns[joint][channel]`` is a channel's column of a frame row."""
-    with open(ASSET_BVH) as handle:
-        lines = handle.read().splitlines()
-    motion = lines.index("MOTION")
-    columns, column, joint = {}, 0, None
-    for line in lines[:motion]:
-        words = line.split()
-        if words[:1] and words[0] in ("ROOT", "JOINT"):
-            joint = words[1]
-        elif words[:1] == ["CHANNELS"]:
-            columns[joint] = {name: column + k for k, name in enumerate(words[2:])}
-            column += int(words[1])
-    frames = np.array([[float(v) for v in line.split()] for line in lines[motion + 3:] if line.strip()])
-    edit(columns, frames)
-    body = [" ".join(f"{v:.6f}" for v in row) for row in frames]
-    path.write_text("\n".join(lines[:motion + 3] + body) + "\n")
-    return str(path)
+    """A copy of 01_01.bvh with ``edit(columns, frames)`` applied to its motion."""
+    return builders.edited_bvh(ASSET_BVH, path, edit)
 
 
 def turned_toe(tmp_path, frame=500, degrees=30.0):
