@@ -448,15 +448,37 @@ def _delete_texture(texture: gl.GLuint) -> gl.GLuint:
     return gl.GLuint()
 
 
-class PaletteTexture:
-    """Joint matrices of many instances for the skinning shader: an RGBA32F
-    texture, one row per instance, one column of a (column-major) 4x4 per
-    texel, read with texelFetch(ivec2(4 * matrix + column, instance))."""
+class _UnitTexture:
+    """A float data texture (:func:`_data_texture`) that lives on texture
+    unit :attr:`UNIT`: made there, written whole by :meth:`_write` (a new
+    image when its size changes) and left bound there."""
+
+    UNIT = 0
 
     def __init__(self):
-        gl.glActiveTexture(gl.GL_TEXTURE0)
+        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
         self.texture = _data_texture()
         self.size = (0, 0)
+
+    def _write(self, size: tuple, internal, layout, data: np.ndarray) -> None:
+        self.size = _upload_rows(self.texture, self.UNIT, self.size, size, internal, layout, data)
+
+    def bind(self, unit: int | None = None) -> None:
+        gl.glActiveTexture(gl.GL_TEXTURE0 + (self.UNIT if unit is None else unit))
+        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
+
+    def delete(self) -> None:
+        self.texture = _delete_texture(self.texture)
+
+
+class PaletteTexture(_UnitTexture):
+    """Joint matrices of many instances for the skinning shader: an RGBA32F
+    texture, one row per instance, one column of a (column-major) 4x4 per
+    texel, read with texelFetch(ivec2(4 * matrix + column, instance)).
+    Unit 0 (never disturb unit 1)."""
+
+    def __init__(self):
+        super().__init__()
         self.max_size = max_texture_size()
 
     def upload(self, matrices: np.ndarray) -> None:
@@ -466,19 +488,10 @@ class PaletteTexture:
         if matrices.ndim == 3:
             matrices = matrices[None]
         rows = np.ascontiguousarray(np.swapaxes(matrices, -1, -2)).reshape(len(matrices), -1, 4)
-        size = (rows.shape[1], rows.shape[0])
-        # unit 0, the palette's: never disturb unit 1
-        self.size = _upload_rows(self.texture, 0, self.size, size, gl.GL_RGBA32F, gl.GL_RGBA, rows)
-
-    def bind(self, unit: int = 0) -> None:
-        gl.glActiveTexture(gl.GL_TEXTURE0 + unit)
-        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
-
-    def delete(self) -> None:
-        self.texture = _delete_texture(self.texture)
+        self._write((rows.shape[1], rows.shape[0]), gl.GL_RGBA32F, gl.GL_RGBA, rows)
 
 
-class MorphTargets:
+class MorphTargets(_UnitTexture):
     """The position and normal deltas of one mesh's T morph targets (static)
     for the vertex shader: one RGB32F texture, ``width`` texels a row and
     ``rows = ceil(V / width)`` rows per target.  Target ``t``'s delta of
@@ -506,10 +519,8 @@ class MorphTargets:
         texels = np.zeros((2, self.count, self.rows * self.width, 3), np.float32)
         texels[0, :, :vertices] = positions
         texels[1, :, :vertices] = normals
-        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
-        self.texture = _data_texture()
-        gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGB32F, self.width, height, 0, gl.GL_RGB,
-                        gl.GL_FLOAT, texels.ctypes.data)
+        super().__init__()
+        self._write((self.width, height), gl.GL_RGB32F, gl.GL_RGB, texels)
 
     @staticmethod
     def layout(vertices: int, limit: int, width: int | None = None) -> tuple[int, int]:
@@ -523,38 +534,22 @@ class MorphTargets:
         _, rows = cls.layout(vertices, limit)
         return 0 < 2 * count * rows <= limit
 
-    def bind(self) -> None:
-        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
-        gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
 
-    def delete(self) -> None:
-        self.texture = _delete_texture(self.texture)
-
-
-class TintTexture:
+class TintTexture(_UnitTexture):
     """A colour per instance for the vertex shader: an RGBA32F texture of
     one row, texel ``i`` = instance ``i``'s RGBA (0..1), read with
     ``texelFetch(ivec2(instance, 0))``.  Bound to texture unit :attr:`UNIT`."""
 
     UNIT = 4
 
-    def __init__(self):
-        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
-        self.texture = _data_texture()
-        self.size = (0, 0)
-
     def upload(self, colors: np.ndarray) -> None:
         """``colors`` (n, 4) RGBA, n at most GL_MAX_TEXTURE_SIZE (draw in
         chunks); left bound to :attr:`UNIT`."""
         colors = np.ascontiguousarray(colors, np.float32).reshape(1, -1, 4)
-        self.size = _upload_rows(self.texture, self.UNIT, self.size, (colors.shape[1], 1),
-                                 gl.GL_RGBA32F, gl.GL_RGBA, colors)
-
-    def delete(self) -> None:
-        self.texture = _delete_texture(self.texture)
+        self._write((colors.shape[1], 1), gl.GL_RGBA32F, gl.GL_RGBA, colors)
 
 
-class MorphWeights:
+class MorphWeights(_UnitTexture):
     """The morph weights of many instances for the vertex shader: an RG32F
     texture, one row per instance, texel ``k`` = (target index, weight) of
     the instance's ``k``-th nonzero weight, read with ``texelFetch(ivec2(k,
@@ -564,18 +559,8 @@ class MorphWeights:
 
     UNIT = 3
 
-    def __init__(self):
-        gl.glActiveTexture(gl.GL_TEXTURE0 + self.UNIT)
-        self.texture = _data_texture()
-        self.size = (0, 0)
-
     def upload(self, entries: np.ndarray) -> None:
         """``entries`` (n, K, 2): (target, weight) per instance; n and K at
         most GL_MAX_TEXTURE_SIZE (draw in chunks); left bound to :attr:`UNIT`."""
         entries = np.ascontiguousarray(entries, np.float32)
-        size = (entries.shape[1], entries.shape[0])
-        self.size = _upload_rows(self.texture, self.UNIT, self.size, size, gl.GL_RG32F, gl.GL_RG,
-                                 entries)
-
-    def delete(self) -> None:
-        self.texture = _delete_texture(self.texture)
+        self._write((entries.shape[1], entries.shape[0]), gl.GL_RG32F, gl.GL_RG, entries)
