@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from game.io.load import load_model
-from game.io.scene import gltf_order
+from game.io.scene import gltf_file, gltf_order
 
 from model_files import model_path
 
@@ -20,38 +20,37 @@ FILES = ["glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf
 
 
 def _file(path):
-    document, buffers = gltf_order._read(path)
-    primitives = [p for mesh in document["meshes"] for p in mesh["primitives"]]
-    return document, buffers, primitives
+    gltf = gltf_file.read(path)
+    return gltf, gltf.document, [p for mesh in gltf.document["meshes"] for p in mesh["primitives"]]
 
 
 @pytest.mark.parametrize("name", FILES)
 def test_vertices_and_triangles_are_the_files(name):
     path = model_path(name)
     model = load_model(path)
-    document, buffers, primitives = _file(path)
+    gltf, document, primitives = _file(path)
     assert len(primitives) == len(model.meshes)
     for primitive, mesh in zip(primitives, model.meshes):
-        positions = gltf_order._accessor(document, buffers, primitive["attributes"]["POSITION"])
+        positions = gltf.accessor(primitive["attributes"]["POSITION"])
         assert np.array_equal(mesh.vertices, positions)
         if "NORMAL" in primitive["attributes"]:
-            normals = gltf_order._accessor(document, buffers, primitive["attributes"]["NORMAL"])
+            normals = gltf.accessor(primitive["attributes"]["NORMAL"])
             np.testing.assert_array_equal(mesh.normals, normals)
         if "TEXCOORD_0" in primitive["attributes"]:
-            uvs = gltf_order._accessor(document, buffers, primitive["attributes"]["TEXCOORD_0"])
+            uvs = gltf.accessor(primitive["attributes"]["TEXCOORD_0"])
             np.testing.assert_allclose(mesh.uvs[:, 0], uvs[:, 0], atol=1e-7)   # (assimp flips v)
-        indices = gltf_order._accessor(document, buffers, primitive["indices"]).reshape(-1, 3)
+        indices = gltf.accessor(primitive["indices"]).reshape(-1, 3)
         assert mesh.faces.tolist() == indices.tolist()
 
 
 def test_morph_targets_follow_the_vertices():
     path = model_path(FILES[0])
     mesh = load_model(path).meshes[0]
-    document, buffers, (primitive,) = _file(path)
+    gltf, document, (primitive,) = _file(path)
     for t, target in enumerate(primitive["targets"]):
-        delta = gltf_order._accessor(document, buffers, target["POSITION"])
+        delta = gltf.accessor(target["POSITION"])
         np.testing.assert_allclose(mesh.morph_positions[t], delta, atol=1e-7)
-        normal = gltf_order._accessor(document, buffers, target["NORMAL"])
+        normal = gltf.accessor(target["NORMAL"])
         np.testing.assert_allclose(mesh.morph_normals[t], normal, atol=1e-6)
 
 
@@ -60,8 +59,8 @@ def test_bone_weights_follow_the_vertices():
     being unnamed here, so compared as values)."""
     path = model_path(FILES[1])
     mesh = load_model(path).meshes[0]
-    document, buffers, (primitive,) = _file(path)
-    weights = gltf_order._accessor(document, buffers, primitive["attributes"]["WEIGHTS_0"])
+    gltf, document, (primitive,) = _file(path)
+    weights = gltf.accessor(primitive["attributes"]["WEIGHTS_0"])
     dense = np.zeros((len(mesh.vertices), len(mesh.bone_joints)))
     dense[mesh.weight_vertex, mesh.weight_bone] = mesh.weight_value
     got = np.sort(dense, axis=1)[:, ::-1][:, :4]
@@ -74,7 +73,7 @@ def test_what_cannot_be_proven_is_left_alone(tmp_path):
     """An index out of range (assimp drops the vertex): no reorder, no error."""
     model = load_model(model_path("glTF2/IndexOutOfRange/IndexOutOfRange.gltf"))
     assert len(model.meshes) == 1 and len(model.meshes[0].faces)
-    assert gltf_order.restore(str(tmp_path / "model.fbx"), []) == 0
+    assert gltf_file.read(str(tmp_path / "model.fbx")) is None and gltf_order.restore(None, []) == 0
     broken = tmp_path / "broken.gltf"
     broken.write_text('{"asset": {"version": "2.0"}, "meshes": [{"primitives": [{"indices": 0}]}]}')
-    assert gltf_order.restore(str(broken), [{"vertices": np.zeros((1, 3), np.float32)}]) == 0
+    assert gltf_order.restore(gltf_file.read(str(broken)), [{"vertices": np.zeros((1, 3), np.float32)}]) == 0

@@ -11,7 +11,7 @@ import pytest
 
 from game.anim.clip_library import ClipLibrary
 from game.io.load import load_model
-from game.io.scene import gltf_samplers
+from game.io.scene import gltf_file, gltf_samplers
 
 pytestmark = pytest.mark.usefixtures("each_library")     # with each libassimp (tests/io/conftest.py)
 
@@ -101,10 +101,10 @@ def test_the_bake_error_is_small(tmp_path):
 
 
 def test_files_it_cannot_match_keep_assimps_keys(tmp_path):
-    assert gltf_samplers.restore(str(tmp_path / "a.fbx"), []) == 0
+    assert gltf_samplers.restore(gltf_file.read(str(tmp_path / "a.fbx")), []) == 0
     path = _gltf(tmp_path / "linear.gltf", "LINEAR", LINEAR)
     raw = [{"morphs": [("morphed", np.array([0.0, 5.0, 9.0]), [], [])]}]
-    assert gltf_samplers.restore(path, raw) == 0 and raw[0]["morphs"][0][1].tolist() == [0, 5, 9]
+    assert gltf_samplers.restore(gltf_file.read(path), raw) == 0 and raw[0]["morphs"][0][1].tolist() == [0, 5, 9]
 
 
 # --- translation, rotation and scale samplers ------------------------------------------------

@@ -26,8 +26,6 @@ import numpy as np
 
 from game.io.assimp import abi
 
-IMPORT_FLAGS = abi.IMPORT_FLAGS
-
 POSITIONS = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
 NORMALS = np.array([[0, 0, 1]] * 4, np.float32)
 UVS = np.array([[0.125, 0.25], [0.5, 0.25], [0.5, 0.75], [0.125, 0.75]], np.float32)
@@ -122,7 +120,7 @@ def layout_problem(lib) -> str | None:
     try:
         with os.fdopen(fd, "w") as handle:
             handle.write(probe_gltf())
-        scene_ptr = lib.import_file(os.fsencode(path), IMPORT_FLAGS)
+        scene_ptr = lib.import_file(os.fsencode(path), abi.IMPORT_FLAGS)
         if not scene_ptr:
             return f"it could not import the probe file ({lib.error_string().strip()})"
         try:

@@ -35,7 +35,7 @@ SOURCES = (
     "game.io.aligned_io", "game.io.assimp.abi", "game.io.assimp.library", "game.io.assimp.locate", "game.io.assimp.probe",
     "game.io.scene.read", "game.io.scene.nodes", "game.io.scene.skeleton",
     "game.io.scene.clips", "game.io.scene.meshes", "game.io.scene.materials",
-    "game.io.scene.morphs", "game.io.scene.gltf_order", "game.io.scene.gltf_samplers", "game.io.sanitize.morphs",
+    "game.io.scene.morphs", "game.io.scene.gltf_file", "game.io.scene.gltf_order", "game.io.scene.gltf_samplers", "game.io.sanitize.morphs",
     "game.io.sanitize.model", "game.io.sanitize.notes", "game.io.sanitize.numeric",
     "game.io.sanitize.skeleton", "game.io.sanitize.clips", "game.io.sanitize.tracks",
     "game.io.worker.child", "game.io.worker.transport",

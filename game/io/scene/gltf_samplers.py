@@ -12,8 +12,7 @@ is given:
   CUBICSPLINE key as three keys at the same time (in-tangent, value,
   out-tangent), which a reader of key values takes for a jump.
 
-:func:`restore` reads every sampler from the file itself (the accessors of
-:mod:`game.io.scene.gltf_order`) and replaces the keys of each assimp
+:func:`restore` reads every sampler from the file itself (:mod:`game.io.scene.gltf_file`) and replaces the keys of each assimp
 channel it can match to one (same animation, same key times to the bit and,
 but for CUBICSPLINE weights, the same values at the keys): LINEAR keys are
 the file's values; STEP keys hold each value until the next key (a key
@@ -30,7 +29,7 @@ import ctypes
 import numpy as np
 
 from game.io.assimp import abi
-from game.io.scene import gltf_order
+from game.io.scene.gltf_file import ERRORS, GltfFile
 
 STEP_EPSILON = 1e-6      # seconds before the next key that a STEP value is held to
 CUBIC_RATE = 240.0       # linear keys per second a CUBICSPLINE curve is baked into
@@ -40,17 +39,16 @@ _PATHS = ("translation", "rotation", "scale")     # raw channel kinds 0, 1, 2
 _WIDTHS = (3, 4, 3)
 
 
-def restore(path: str, raw_clips: list[dict]) -> int:
+def restore(gltf: GltfFile | None, raw_clips: list[dict]) -> int:
     """Replace the keys of ``raw_clips`` (:func:`game.io.scene.clips.read_animation`'s,
     one per aiAnimation) by the file's where matched: morph channels in
     place (``"morphs"``), joint channels as ``raw["overrides"][node][kind] =
     (seconds (K,), values (K, width))``.  Returns how many channels were
-    replaced (0 for other formats or when nothing matches)."""
-    if not path.lower().endswith((".gltf", ".glb")):
+    replaced (0 for other formats, ``gltf`` None, or when nothing matches)."""
+    if gltf is None:
         return 0
     try:
-        document, buffers = gltf_order._read(path)
-        animations = document.get("animations", [])
+        animations = gltf.document.get("animations", [])
         if len(animations) != len(raw_clips):
             return 0
         replaced = 0
@@ -58,24 +56,24 @@ def restore(path: str, raw_clips: list[dict]) -> int:
             samplers = {}
             for channel in animation.get("channels", []):
                 kind = channel.get("target", {}).get("path")
-                sampler = _sampler(document, buffers, animation, channel, kind)
+                sampler = _sampler(gltf, animation, channel, kind)
                 if sampler is not None:
                     samplers.setdefault(kind, []).append(sampler)
             replaced += _restore_weights(raw, samplers.get("weights", []))
             replaced += _restore_tracks(raw, samplers)
         return replaced
-    except (OSError, ValueError, KeyError, IndexError, TypeError):
+    except ERRORS:
         return 0
 
 
-def _sampler(document: dict, buffers: list, animation: dict, channel: dict, kind):
+def _sampler(gltf: GltfFile, animation: dict, channel: dict, kind):
     """(interpolation, times (K,) float32 seconds, values (K, n) or, for
     CUBICSPLINE, (K, 3, n): in-tangents, values, out-tangents), None if unusable."""
     if kind not in _PATHS + ("weights",):
         return None
     sampler = animation["samplers"][channel["sampler"]]
-    times = gltf_order._accessor(document, buffers, sampler["input"])
-    values = gltf_order._accessor(document, buffers, sampler["output"])
+    times = gltf.accessor(sampler["input"])
+    values = gltf.accessor(sampler["output"])
     if times.dtype != np.float32 or values.dtype != np.float32 or not len(times):
         return None
     interpolation = sampler.get("interpolation", "LINEAR")

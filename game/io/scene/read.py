@@ -23,7 +23,17 @@ from game.core.errors import ModelError
 from game.core.model import Model
 from game.io.assimp.abi import IMPORT_FLAGS
 from game.io.assimp.library import library
-from game.io.scene import clips, gltf_order, gltf_samplers, materials, meshes, morphs, nodes, skeleton
+from game.io.scene import (
+    clips,
+    gltf_file,
+    gltf_order,
+    gltf_samplers,
+    materials,
+    meshes,
+    morphs,
+    nodes,
+    skeleton,
+)
 
 
 def check_readable(path: str) -> None:
@@ -63,10 +73,11 @@ def read_scene(scene, lib, source: str, path: str) -> Model:
     tree = nodes.read_nodes(scene.mRootNode)
     node_index = nodes.index_by_name(tree, warnings)
     raw_meshes = [meshes.read_mesh(scene.mMeshes[m].contents, lib) for m in range(scene.mNumMeshes)]
-    gltf_order.restore(path, raw_meshes)               # 6.0 renumbers glTF vertices: the file's order
+    gltf = gltf_file.read(path)                        # None unless glTF: read once for both fix-ups
+    gltf_order.restore(gltf, raw_meshes)               # 6.0 renumbers glTF vertices: the file's order
     raw_clips = [clips.read_animation(scene.mAnimations[a].contents, lib, a, node_index, warnings)
                  for a in range(scene.mNumAnimations)]
-    gltf_samplers.restore(path, raw_clips)             # the file's keys: negatives, STEP, cubic
+    gltf_samplers.restore(gltf, raw_clips)             # the file's keys: negatives, STEP, cubic
     marked = _marked_nodes(raw_meshes, raw_clips, node_index, warnings)
     joint_nodes = nodes.select_joints(tree, marked)
     world = nodes.world_matrices(tree)                 # every node's rest world transform, once
