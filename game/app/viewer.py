@@ -137,6 +137,7 @@ class Viewer:
         self.path = path
         self._select = select
         self._recording = None               # (process, output path) of the record key's recording
+        self.viewport = (1280, 720)          # the window's size (set_viewport): the recordings' size
         self.record_runner = subprocess.Popen     # how it is started (tests give another)
         self._inspector = inspector
         self._curves = curves
@@ -292,7 +293,7 @@ class Viewer:
         model = self.model
         clip_name = model.clips[playback.clip].name if not playback.rest and model.clips else None
         out = record.output_next_to(self.path, clip_name)
-        width, height = (max(2, v - v % 2) for v in getattr(self, "viewport", (1280, 720)))
+        width, height = (max(2, v - v % 2) for v in self.viewport)
         joint = self.ui.selected_joint()
         command = record.window_command(
             self.path, out, playback.clip if not playback.rest else 0, (width, height),
