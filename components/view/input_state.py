@@ -57,7 +57,8 @@ class InputState:
     ``held``: keys currently down.  ``pressed``: keys pressed since the
     last simulation step, in order (a key pressed and released between two
     steps still appears).  ``dropped``: files dropped on the window, not yet
-    opened.
+    opened; ``compare_dropped``: those dropped with Shift held (to compare
+    against).
 
     Mouse (deltas accumulate since the last step; x to the right, y up):
     ``look_dx/dy`` while the right button is held (``look_active``);
@@ -82,6 +83,7 @@ class InputState:
     look_dy: float = 0.0
     look_active: bool = False
     dropped: list[str] = field(default_factory=list)   # files dropped on the window
+    compare_dropped: list[str] = field(default_factory=list)   # ... with Shift held: B to compare
     orbit_dx: float = 0.0
     orbit_dy: float = 0.0
     orbit_active: bool = False

@@ -7,9 +7,10 @@ imports GL; ``--info`` imports neither GL nor the compiled kernels.
 ``A --compare B --json`` prints the A/B comparison report of
 :mod:`game.analysis.compare` (``--times`` or ``--fps``, ``--align``,
 ``--clip`` for A, ``--clip-b`` for B).  ``--compare B`` without ``--json``
-is the window's: its options are checked the same way, then the window
-(or ``--screenshot``) opens A as it would without them; it does not read B
-or show the comparison yet.
+shows the comparison in the window, ``--screenshot`` and ``--record``
+(game/app/compare_session.py; ``--align`` and ``--clip-b`` apply, ``--times``
+and ``--fps`` are the report's only); ``main.py A B`` opens A with B known
+(the ``compare.toggle`` key shows it).
 """
 from __future__ import annotations
 
@@ -39,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="main.py", description="Skeletal animation viewer.")
     parser.add_argument("model", nargs="?", default=DEFAULT_MODEL,
                         help="model file (FBX, glTF, BVH, Collada, X, ... anything assimp reads)")
+    parser.add_argument("second", nargs="?", metavar="B",
+                        help="a second model to compare with (shown on Ctrl+B in the window)")
     parser.add_argument("--clip", help="clip to play or export, by name or index (default: the first)")
     parser.add_argument("--info", action="store_true",
                         help="print the joint tree, clips, meshes and warnings, then exit")
@@ -89,6 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="with --compare: align B onto the model at each time first: none "
                              "(default), root (translate B's root joint onto the model's) or rigid "
                              "(best rotation and translation of all matched joints)")
+    parser.add_argument("--beside", action="store_true",
+                        help="with --compare: show B beside the model instead of over it (Ctrl+O)")
     parser.add_argument("--clip-b", metavar="NAME|INDEX",
                         help="with --compare: B's clip, by name or index (default: its first)")
     return parser
@@ -152,6 +157,9 @@ def run(argv: list[str]) -> int:
     if not (args.info or args.export_poses or args.json):
         from game.io.load import check_readable
         check_readable(args.model)
+        for other in (args.compare, args.second):
+            if other:
+                check_readable(other)
         return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select,
                            args.inspector, **_view_options(args))
     from game.io.load import load_model
@@ -170,8 +178,13 @@ def run(argv: list[str]) -> int:
 
 
 def _view_options(args) -> dict:
-    """What the Viewer shows from the start beyond the selection: ghosts, curve view."""
-    return {"ghosts": args.ghosts, "curves": args.curves}
+    """What the Viewer shows from the start beyond the selection: ghosts,
+    curve view, the comparison (``--compare B``, or B known: ``main.py A B``)."""
+    options = {"ghosts": args.ghosts, "curves": args.curves}
+    if args.compare or args.second:
+        options.update(compare=args.compare, second=args.second, align=args.align or "none",
+                       clip_b=args.clip_b, beside=args.beside)
+    return options
 
 
 def check_record_args(args) -> None:
@@ -182,8 +195,6 @@ def check_record_args(args) -> None:
                 raise UsageError(f"{name} is only used with --record, e.g. main.py --record out.mp4 "
                                  "--from 1 --to 3")
         return
-    if args.compare:
-        raise UsageError("--record with --compare: the comparison is not drawn yet (use --compare B --json)")
     from game.app import record
     try:
         record.check_range((args.fps if args.fps is not None else record.DEFAULT_FPS), args.start, args.end)
@@ -194,19 +205,28 @@ def check_record_args(args) -> None:
 def check_compare_args(args) -> list[float] | None:
     """Check the --compare options together; the explicit ``--times`` for
     --compare (None: ``--fps`` or the default).  Raises UsageError."""
+    if args.second and (args.info or args.export_poses or args.json or args.compare):
+        raise UsageError(f"{args.second}: a second model is only used by the window (or give it as "
+                         f"--compare B)")
     if not args.compare:
+        later = args.second is not None                    # main.py A B: B's options for the key
         for given, name in ((args.json, "--json"), (args.fps is not None and not args.record, "--fps"),
-                            (args.align is not None, "--align"), (args.clip_b is not None, "--clip-b")):
+                            (args.align is not None and not later, "--align"),
+                            (args.clip_b is not None and not later, "--clip-b"),
+                            (args.beside and not later, "--beside")):
             if given:
                 raise UsageError(f"{name} is only used with --compare, e.g. "
                                  f"main.py A.bvh --compare B.bvh --json")
         return None
     if args.info or args.export_poses:
         raise UsageError("--compare is not used with --info or --export-poses")
+    if args.json and (args.screenshot or args.record):
+        raise UsageError("use only one of --compare --json, --screenshot and --record")
     if not args.json:
-        raise UsageError("--compare is not shown in the window yet: add --json for the report")
-    if args.json and args.screenshot:
-        raise UsageError("use only one of --compare --json and --screenshot")
+        for given, name in ((args.times is not None, "--times"), (args.fps is not None and not args.record, "--fps")):
+            if given:
+                raise UsageError(f"{name} with --compare is for the report: add --json")
+        return None
     if args.times is not None and args.fps is not None:
         raise UsageError("give --times or --fps, not both")
     if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):

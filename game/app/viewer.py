@@ -30,6 +30,7 @@ from game.anim import backend, warm
 from game.anim.clip_library import ClipLibrary
 from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
 from game.app import startup_trace
+from game.app.compare_session import CompareSession
 from game.app.frame_clock import FixedStepper
 from game.app.working_state import WorkingState
 from game.app.world import World
@@ -37,8 +38,8 @@ from game.core.errors import ModelError, ViewerError
 from game.core.model import Model
 from game.ui import bindings, camera_math, hud
 from game.ui.viewer_ui import ModelUi, UiContext, ViewerUi
+from systems.animation import follow, root_motion
 from systems.animation import ghosts as ghost_system
-from systems.animation import root_motion
 from systems.control import camera_control, overlay_control, playback_control, ui_input
 
 STEP = 1.0 / 120.0
@@ -116,16 +117,31 @@ def ghosts_line(settings) -> str:
             f"{label('ghosts.step_down', 'ghosts.step_up')} step; {label('ghosts.unit')} frames / s)")
 
 
+def compare_lines(comparing, seconds: float) -> list[str]:
+    """The HUD's lines while comparing (game.ui.comparison.Comparing.hud_lines),
+    the second with the keys (``compare.toggle`` off, mode, alignment)."""
+    label = bindings.label
+    lines = comparing.hud_lines(seconds)
+    lines[-1] += (f"   ({label('compare.toggle')} off; {label('compare.mode')} over / beside; "
+                  f"{label('compare.align')} align)")
+    return lines
+
+
 class Viewer:
     def __init__(self, path: str, clip_key=None, synchronous: bool = False, crowd: int = 1,
                  crossfade: float = CROSSFADE_SECONDS, select: str | None = None,
                  kernels: str = "compiled", inspector: bool = False, ghosts: bool = False,
-                 curves: bool = False):
+                 curves: bool = False, compare: str | None = None, second: str | None = None,
+                 align: str = "none", clip_b=None, beside: bool = False):
         """``select``: a joint name to select (with inspector and trail) once loaded;
         ``inspector``: show the inspector panel once loaded (the selected
         joint's, or a model without joints' morph weights); ``ghosts``: the
         first character's ghosts (onion skin) shown from the start; ``curves``:
-        the curve view shown once loaded.
+        the curve view shown once loaded; ``compare``: model B compared with
+        A (shown once A is), or ``second``: B known but shown on the
+        ``compare.toggle`` key; ``align``, ``clip_b`` (a clip name or
+        index of B) and ``beside`` (B beside A, not over it) as for
+        ``--compare`` (game/app/compare_session.py).
         ``kernels`` (KERNEL_MODES): "compiled" the characters always run the
         compiled kernels; "background" the numpy twins until the kernels,
         compiled in a child process from the first model shown on, are
@@ -170,12 +186,18 @@ class Viewer:
         self.status = ""
         self.error = None
         self.on_error = None     # called with each error line as it is shown (the window: stderr)
+        self.on_report = None    # called with the comparison's matching line (the window: stdout)
+        self.compare = CompareSession(self, prepare, compare or second, shown=compare is not None,
+                                      align=align, clip_key=clip_b,
+                                      mode="beside" if beside else "over")
         self._future = None
         self._loading_path = None
         self._keep_state = False             # the load under way is F5's: keep the working state
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
         if synchronous:
             self._install(prepare(path, clip_key, kernels == "wait"))
+            if self.compare.wanted:
+                self.compare.load_now()
         else:
             self.open(path, clip_key)
 
@@ -207,6 +229,7 @@ class Viewer:
         self.ghost_system = ghost_system.GhostSystem(self.world.store, self.input, self._first_slot,
                                                      self.world.reference)
         self.world.add_system(self.ghost_system)
+        self.world.add_system(follow.FollowSystem(self.world.reference))
 
     def _first_slot(self):
         """The first character's pose-store slot (the ghosts'), None before a model is shown."""
@@ -221,6 +244,7 @@ class Viewer:
         if self.character is not None:
             if self._keep_state:
                 kept = WorkingState.capture(self)
+            self.compare.detach()
             for entity in [self.character] + self.crowd:
                 self.world.despawn(entity)
             self.world.store.groups.clear()
@@ -248,6 +272,7 @@ class Viewer:
         if self._curves:                     # --curves: likewise, once
             self.ui.curve_view.shown = True
             self._curves = False
+        self.compare.attach()
 
     def resize_crowd(self, count: int) -> None:
         """Have ``count`` characters of the model on a square grid, each with
@@ -301,6 +326,11 @@ class Viewer:
             select=model.skeleton.names[joint] if self.ui.user_selected and joint >= 0 else None)
         command += ["--ghosts"] * self.world.store.ghosts.settings.shown
         command += ["--curves"] * self.ui.curve_view.shown
+        comparing = self.ui.comparing
+        if comparing is not None:
+            command += ["--compare", self.compare.path, "--align", comparing.align]
+            command += ["--clip-b", str(comparing.clip_b)] if comparing.clip_b >= 0 else []
+            command += ["--beside"] * (comparing.mode == "beside")
         try:
             process = self.record_runner(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                          stderr=subprocess.PIPE, text=True)
@@ -377,6 +407,11 @@ class Viewer:
             path = self.input.dropped[-1]
             self.input.dropped.clear()
             self.open(path)
+        if self.input.compare_dropped:
+            path = self.input.compare_dropped[-1]
+            self.input.compare_dropped.clear()
+            self.compare.open(path)
+        self.compare.poll()
         if self._take_keys(RELOAD_KEYS):
             self.reload()
         if self._take_keys(RECORD_KEYS):
@@ -457,11 +492,16 @@ class Viewer:
             crossfade=store.crossfade, in_place=store.in_place,
             selected=self.model.skeleton.names[joint] if joint >= 0 else None,
             weights=self.overlays.weights, notice=self.overlays.notice, kernels=kernels)
-        if playback is None or not store.ghosts.settings.shown:
+        if playback is None:
             return text
-        lines = text.split("\n")       # the ghosts' line after the modes (before notice, kernels, keys)
+        extra = [ghosts_line(store.ghosts.settings)] if store.ghosts.settings.shown else []
+        if self.ui.comparing is not None:
+            extra += compare_lines(self.ui.comparing, playback.seconds)
+        if not extra:
+            return text
+        lines = text.split("\n")       # after the modes (before notice, kernels, keys)
         at = len(lines) - 1 - bool(self.overlays.notice) - bool(kernels)
-        return "\n".join(lines[:at] + [ghosts_line(store.ghosts.settings)] + lines[at:])
+        return "\n".join(lines[:at] + extra + lines[at:])
 
     def profile_text(self) -> str:
         """The profiling overlay's text ("" while it is off, F3): the last

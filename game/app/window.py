@@ -293,7 +293,30 @@ class ViewerWindow:
 
     @_guarded
     def on_file_drop(self, x, y, paths):
-        self.viewer.input.dropped.extend(paths)
+        """A drop opens the file; with Shift held (``compare.open``) it is B of the comparison."""
+        state = self.viewer.input
+        if self._shift_held():
+            state.compare_dropped.extend(paths)
+        else:
+            state.dropped.extend(paths)
+
+    def _shift_held(self) -> bool:
+        """Shift is down now: as the window's key events say or, on X11 (where
+        the drag source has the keyboard during a drop), as the pointer's
+        modifier mask says."""
+        if "SHIFT" in self.viewer.input.held:
+            return True
+        display, window = getattr(self, "_x_display", None), getattr(self, "_window", None)
+        if display is None or window is None:
+            return False
+        from ctypes import byref, c_int, c_uint, c_ulong
+
+        from pyglet.libs.x11 import xlib
+        root, child, mask = c_ulong(), c_ulong(), c_uint()
+        numbers = [c_int() for _ in range(4)]
+        found = xlib.XQueryPointer(display, window, byref(root), byref(child),
+                                   *(byref(n) for n in numbers), byref(mask))
+        return bool(found) and bool(mask.value & xlib.ShiftMask)
 
     @_guarded
     def on_deactivate(self):
@@ -354,6 +377,7 @@ def start(path: str, clip_key=None, crowd: int = 1, crossfade: float = CROSSFADE
     viewer = Viewer(path, clip_key, crowd=crowd, crossfade=crossfade, select=select, kernels=kernels,
                     inspector=inspector, **options)
     viewer.on_error = _to_stderr
+    viewer.on_report = print              # the comparison's matched / unmatched joints: stdout
     renderer = RenderSystem(viewer.world.store, window)
     return ViewerWindow(window, viewer, renderer, clock=clock)
 

@@ -82,6 +82,7 @@ def _mouse(button: str, gesture: str, place: str = "") -> _Control:
 
 
 _DROP = _Control("drop")
+_SHIFT_DROP = _Control("drop", "SHIFT")       # a file dropped with Shift held
 
 # the crossfade lengths as the help writes them: "0 (cut), 0.1, 0.25, 0.5, 1"
 _CROSSFADES = ", ".join(f"{seconds:g}" + (" (cut)" if seconds == 0 else "") for seconds in crossfade.CYCLE)
@@ -220,6 +221,16 @@ _ROWS = (
      (("app.crowd_remove", "COMMA"), ("app.crowd_add", "PERIOD"))),
     ("file", "", "open it (the current model stays if it fails)",
      "open it (if it fails, the error shows and the current model stays)", (("app.open", _DROP),)),
+    ("file", "", "compare with it: B beside / over this model (A)",
+     "compare with it (A/B): the dropped file B plays beside or over the model shown (A) at its "
+     "time, its joints matched by name (see `--compare`)", (("compare.open", _SHIFT_DROP),)),
+    ("file", "", "A/B comparison: show / hide B",
+     "show / hide the comparison with B (the second file on the command line, `--compare B`, "
+     "or the last one dropped with Shift)", (("compare.toggle", "CTRL+B"),)),
+    ("file", "", "comparison: B over / beside A; align none, root, rigid",
+     "comparison: B over A or beside it / the alignment of B onto A before measuring: none, "
+     "root (translation of the root joint), rigid (best rotation and translation)",
+     (("compare.mode", "CTRL+O"), ("compare.align", "CTRL+A"))),
     ("file", "", "record the clip to an MP4 next to the model",
      "record the clip as the window shows it to an MP4 next to the model, in the background "
      "(`--record` does it from the command line)", (("app.record", "CTRL+S"),)),
@@ -311,7 +322,7 @@ def key_label(name: str) -> str:
 
 def _control_label(item: Binding) -> str:
     if item.device == "drop":
-        return "drop a file"
+        return f"{key_label(item.keys[0])}+drop a file" if item.keys else "drop a file"
     if item.device == "mouse":
         button = BUTTON_LABELS[item.keys[0]]
         return button if item.gesture == "turn" else f"{button} {item.gesture}"   # the place: in the text

@@ -59,7 +59,12 @@ def forward(cam: Camera) -> np.ndarray:
 
 def right(cam: Camera) -> np.ndarray:
     """Horizontal unit vector (world) to the camera's right (ignores pitch)."""
-    return np.array([math.cos(cam.yaw), 0.0, -math.sin(cam.yaw)])
+    return right_of_yaw(cam.yaw)
+
+
+def right_of_yaw(yaw: float) -> np.ndarray:
+    """Horizontal unit vector (world) to the right of a view at ``yaw`` radians."""
+    return np.array([math.cos(yaw), 0.0, -math.sin(yaw)])
 
 
 def up(cam: Camera | None = None) -> np.ndarray:

@@ -10,6 +10,7 @@ Layout, from the bottom of the window::
     | ...3D view...                                                 |
     | +-clip list (when open, rows of 20 px, growing upwards)--+    |
     | [clip name........]     frame 123 of 0-2751  1.025 s ..     |  <- label strip, 20 px
+    | |  ..||.|||...|.. error strip (A/B comparison only)  ...|    |  <- 16 px, when shown
     | |<-8->|=======================|playhead|=============|<-8->|  |  <- bar, 40 px
     +--------------------------------------------------------------+
       10 px margin left, right and below
@@ -32,6 +33,7 @@ BAR_HEIGHT = 40      # pixels
 AXIS_INSET = 8       # pixels between the bar's ends and the time axis
 LABEL_HEIGHT = 20    # pixels of the strip above the bar (clip name, frame)
 LABEL_GAP = 2        # pixels between the bar and the strip
+ERROR_STRIP_HEIGHT = 16   # pixels of the A/B comparison's error strip, between the bar and the labels
 NAME_WIDTH = 280     # pixels of the clip-name button at most (half the bar at most)
 ROW_HEIGHT = 20      # pixels per clip-list row
 LIST_WIDTH = 420     # pixels of the clip list at most
@@ -63,12 +65,16 @@ class Rect:
 
 class TimelineLayout:
     """Where the timeline's parts are in a ``width`` x ``height`` pixel
-    framebuffer.  Windows narrower than the margins keep a bar 1 pixel wide."""
+    framebuffer.  Windows narrower than the margins keep a bar 1 pixel wide.
+    ``error_strip``: the comparison's strip above the bar (its time axis is
+    the bar's), a Rect when ``strip`` is asked for, else None."""
 
-    def __init__(self, width: int, height: int):
+    def __init__(self, width: int, height: int, strip: bool = False):
         self.width, self.height = int(width), int(height)
         self.bar = Rect(MARGIN, MARGIN, max(self.width - 2 * MARGIN, 1), BAR_HEIGHT)
-        strip_y = self.bar.top + LABEL_GAP
+        self.error_strip = Rect(self.bar.x, self.bar.top + LABEL_GAP, self.bar.width,
+                                ERROR_STRIP_HEIGHT) if strip else None
+        strip_y = (self.error_strip or self.bar).top + LABEL_GAP
         name_width = min(NAME_WIDTH, self.bar.width / 2)
         self.clip_name = Rect(self.bar.x, strip_y, name_width, LABEL_HEIGHT)
         self.frame_label = Rect(self.clip_name.right, strip_y, self.bar.right - self.clip_name.right,
@@ -101,8 +107,9 @@ class TimelineLayout:
         return float(min(max(u, 0.0), 1.0) * duration)
 
     def hit(self, x: float, y: float) -> str | None:
-        """What a mouse press at (x, y) is on: ``"bar"``, ``"clip_name"`` or None."""
-        if self.bar.contains(x, y):
+        """What a mouse press at (x, y) is on: ``"bar"`` (the error strip too),
+        ``"clip_name"`` or None."""
+        if self.bar.contains(x, y) or (self.error_strip is not None and self.error_strip.contains(x, y)):
             return "bar"
         if self.clip_name.contains(x, y):
             return "clip_name"

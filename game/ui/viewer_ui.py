@@ -38,6 +38,7 @@ from game.anim.pose_store import PoseStore
 from game.core import topology
 from game.core.model import Model
 from game.ui import bindings, camera_math, inspector, picking, timeline
+from game.ui.comparison import Comparing
 from game.ui.curve_view import CurveData, CurveView
 
 NAVIGATION = bindings.key_map({"select.parent": "parent", "select.child": "child",
@@ -93,6 +94,7 @@ class ViewerUi:
         self.clip_list = timeline.ClipListState(0)
         self.scrub = timeline.Scrub()
         self.curve_view = CurveView()
+        self.comparing: Comparing | None = None     # the A/B comparison shown (game/ui/comparison.py)
         self.inspector_shown = False
         self.trail_shown = False
         self.user_selected = False
@@ -138,13 +140,18 @@ class ViewerUi:
         self._size = None
         self._panel = ([], None, -PANEL_EVERY_FRAMES)
 
+    def set_comparing(self, comparing: Comparing | None) -> None:
+        """Show the A/B comparison ``comparing`` (None: none): the timeline gains its error strip."""
+        self.comparing = comparing
+        self._size = None
+
     def set_size(self, width: int, height: int) -> None:
         """The framebuffer is ``width`` x ``height`` pixels."""
         rows = len(self.data.rows) if self.data else 0
-        size = (int(width), int(height), rows)
+        size = (int(width), int(height), rows, self.comparing is not None)
         if size != self._size:
             self._size = size
-            self.layout = timeline.TimelineLayout(width, height)
+            self.layout = timeline.TimelineLayout(width, height, strip=self.comparing is not None)
             self.list_layout = timeline.ClipListLayout(self.layout, rows)
             self._ticks_for = None
 
@@ -381,8 +388,23 @@ class ViewerUi:
                 self.layout, data.flips[clip], playback.duration,
                 topology.folded_joints(skeleton.parents, skeleton.hidden, joint)) if real and joint >= 0 else None
             self._ticks_for = key
+        strip = self.comparing.strip_columns(self.layout, playback.duration) \
+            if self.comparing is not None and self.layout.error_strip is not None else None
         return (self.layout, playback.seconds, playback.duration, name, label, self._ticks,
-                self._all_flips, self._joint_flips, self.scrub.active)
+                self._all_flips, self._joint_flips, self.scrub.active, strip)
+
+    def error_colors(self, joints: np.ndarray) -> np.ndarray | None:
+        """(len(joints), 3) colours of the first character's ``joints``
+        (skeleton indices) by their comparison error now, or None when not comparing."""
+        playback = self.playback()
+        if self.comparing is None or playback is None:
+            return None
+        return self.comparing.joint_colors(playback.seconds, joints)
+
+    def compared_group(self):
+        """B's pose-store group while the comparison is shown, else None."""
+        slot = self.comparing.slot_b if self.comparing is not None else None
+        return slot.group if slot is not None and slot.alive else None
 
     def panel_lines(self) -> list[str]:
         """The inspector's lines (refreshed every PANEL_EVERY_FRAMES frames,

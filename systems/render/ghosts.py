@@ -74,7 +74,18 @@ class GhostPass:
         source = next((g for g in store if g.model is group.model and g.count), None)
         if source is None:
             return                                   # the model is being replaced
-        tints = ghost_tints(ghosts.past, ghosts.alpha)
+        self.draw_tinted(view_proj, camera, overlays, group, source, ghost_tints(ghosts.past, ghosts.alpha),
+                         mesh_looks, skeleton_looks, CUBE_SCALE)
+
+    def draw_tinted(self, view_proj: np.ndarray, camera: Camera, overlays: Overlays,
+                    group: CharacterGroup, source: CharacterGroup, tints: np.ndarray,
+                    mesh_looks: PerGroup[MeshLook], skeleton_looks: PerGroup[SkeletonLook],
+                    cube_scale: float = 1.0) -> None:
+        """Every row of ``group`` in its colour ``tints`` (n, 4) RGBA,
+        translucent as the module doc says, with the GPU meshes and skeleton
+        look of ``source`` (a character group of the same model: ``group``
+        itself for characters drawn tinted, such as the comparison's B);
+        joint cubes ``cube_scale`` times the characters'."""
         look = skeleton_looks.get(source)
         with gl_draw.translucent():
             if overlays.mesh:
@@ -90,5 +101,5 @@ class GhostPass:
             if overlays.joints:
                 with gl_draw.using(self.cubes_program, view_proj, lit=True), \
                         gl_draw.back_faces_culled("ccw"):
-                    self.cubes.set(centers, CUBE_SCALE * size, colors)
+                    self.cubes.set(centers, cube_scale * size, colors)
                     self.cubes.draw()

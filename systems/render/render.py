@@ -10,7 +10,9 @@ The passes, in order, each in its own module:
   (:mod:`.lines`); joint cubes, one instanced draw for every joint of
   every character, the selected joint and joints near a rotation-key flip
   lit (:mod:`.skeleton`); the first character's ghosts (onion skin), mesh
-  and skeleton, translucent, tinted by time (:mod:`.ghosts`); the selected
+  and skeleton, translucent, tinted by time (:mod:`.ghosts`); the A/B
+  comparison's B, tinted the same way in its own colour (A's joints
+  coloured by their error now, :mod:`.skeleton`); the selected
   joint's motion trail (:mod:`.lines`); last, the selected joint again
   over everything (:mod:`.skeleton`).
 * 2D, framebuffer pixels: joint name labels, HUD, status line (loading,
@@ -32,7 +34,7 @@ import numpy as np
 from components.view.camera import Camera
 from components.view.overlays import Overlays
 from game.anim.pose_store import PoseStore
-from game.ui import camera_math, text_layout
+from game.ui import camera_math, comparison, text_layout
 from systems import stages
 from systems.render import gl_draw
 from systems.render.curves_draw import CurveDraw
@@ -99,7 +101,8 @@ class RenderSystem:
             view_proj = camera_math.projection_matrix(camera, width / height) @ camera_math.view_matrix(camera)
             self._draw_3d(camera, overlays, view_proj, ui)
             selected = ui.selected_joint() if ui is not None else -1
-            self.text.draw_labels(overlays, self.store, self.skeleton_looks, view_proj, width, height, selected)
+            self.text.draw_labels(overlays, self._characters(ui), self.skeleton_looks, view_proj, width,
+                                  height, selected)
         self.text.draw(overlays, width, height, hud_text, status, profile)
         if ui is not None and overlays is not None:
             if self.ui_draw is None:
@@ -111,17 +114,32 @@ class RenderSystem:
                     self.curve_draw = CurveDraw(self.ui_draw)
                 self.curve_draw.draw(*curves, width, height)
 
+    def _characters(self, ui) -> list:
+        """The store's groups drawn as characters: all but the comparison's B (drawn tinted)."""
+        compared = ui.compared_group() if ui is not None else None
+        return [group for group in self.store if group is not compared]
+
+    def _draw_compared(self, view_proj: np.ndarray, camera: Camera, overlays: Overlays, ui) -> None:
+        """The comparison's B (when shown) in its tint, over or beside A."""
+        group = ui.compared_group() if ui is not None else None
+        if group is None or group.count == 0:
+            return
+        tints = np.tile([*comparison.B_COLOR, comparison.B_ALPHA[ui.comparing.mode]], (group.count, 1))
+        self.ghosts.draw_tinted(view_proj, camera, overlays, group, group, tints, self.mesh_looks,
+                                self.skeleton_looks)
+
     def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray, ui) -> None:
         """The depth-tested passes, in their order (``view_proj``: world -> clip)."""
+        characters = self._characters(ui)
         with gl_draw.depth_tested():
             self.lines.update_grid(camera)
             if overlays.grid:
                 self.lines.draw_grid(view_proj)
             if overlays.mesh:
-                self.meshes.draw(view_proj, overlays, self.store, self.mesh_looks, self.skeleton_looks)
+                self.meshes.draw(view_proj, overlays, characters, self.mesh_looks, self.skeleton_looks)
                 if overlays.xray:
                     gl_draw.clear_depth()           # the skeleton shows through
-            frame = skeleton_frame(self.store, self.skeleton_looks, camera, overlays, ui)
+            frame = skeleton_frame(characters, self.skeleton_looks, camera, overlays, ui)
             if overlays.bones:
                 self.skeleton.draw_bones(view_proj, frame)
             if overlays.axes:
@@ -129,6 +147,7 @@ class RenderSystem:
             if overlays.joints:
                 self.skeleton.draw_joints(view_proj, frame)
             self.ghosts.draw(view_proj, camera, overlays, self.store, self.mesh_looks, self.skeleton_looks)
+            self._draw_compared(view_proj, camera, overlays, ui)
             self.lines.draw_trail(view_proj, ui)
             if overlays.joints:
                 self.skeleton.draw_on_top(view_proj, frame)

@@ -99,12 +99,19 @@ def _selecting(overlays: Overlays, ui) -> bool:
 
 def _colors(group: CharacterGroup, look: SkeletonLook, overlays: Overlays, ui) -> np.ndarray:
     """(n * Jv, 3): each joint's colour; the selected joint lit when a
-    joint is being looked at, the first character's flipping joints red."""
+    joint is being looked at, the first character's flipping joints red;
+    while comparing, the first character's joints by their error now
+    (game.ui.comparison.error_colors; the selection and flips still win)."""
     tinted = look.colors.copy()
+    errors = ui.error_colors(look.visible) if ui is not None and group is ui.group() else None
     selecting = _selecting(overlays, ui)
     if selecting and len(look.visible):             # the selected joint
         tinted[overlays.selected % len(look.visible)] = SELECTED_COLOR
     tiled = np.tile(tinted, (group.count, 1))
+    if errors is not None:
+        tiled[:len(look.visible)] = errors
+        if selecting and len(look.visible):
+            tiled[overlays.selected % len(look.visible)] = SELECTED_COLOR
     if ui is not None and group is ui.group():      # the first character's flipping joints
         flipping = [look.position[j] for j in ui.flipping_joints() if j in look.position]
         tiled[flipping] = FLIP_COLOR

@@ -123,6 +123,8 @@ class UiDraw:
         self.timeline = _Layer()
         self.inspector = _Layer()
         self.clip_list = _Layer()
+        self.strip = _Layer()
+        self._strip_shown = None            # the strip tuple drawn (held: its id is the layer's key)
         self.dynamic = pyglet.graphics.Batch()
         self.playhead = pyglet.shapes.Rectangle(0, 0, PLAYHEAD_WIDTH, 1, PLAYHEAD_COLOR,
                                                 batch=self.dynamic, group=self.text_group)
@@ -188,7 +190,7 @@ class UiDraw:
 
     def draw_timeline(self, layout: TimelineLayout, seconds: float, duration: float, clip_name: str,
                       frame_text: str, ticks=(), flips: dict | None = None,
-                      joint_flips: dict | None = None, scrubbing: bool = False) -> None:
+                      joint_flips: dict | None = None, scrubbing: bool = False, strip=None) -> None:
         """The bar, key ticks, flip marks, playhead, clip-name button and frame text.
 
         ``seconds`` / ``duration``: the playhead's time and the clip's length
@@ -198,10 +200,14 @@ class UiDraw:
         ``joint_flips``: the same for the selected joint, full bar height
         (:func:`game.ui.timeline.flip_pixels`).  ``frame_text``:
         :func:`game.ui.timeline.frame_label`.  ``scrubbing`` draws the playhead white.
+        ``strip``: the comparison's error strip in ``layout.error_strip``,
+        ``(columns, heights 0..1, colours (n, 3))``
+        (:meth:`game.ui.comparison.Comparing.strip_columns`), built again
+        when that tuple changes.
         """
         ticks = np.asarray(ticks, np.int64)
-        key = (layout.width, layout.height, clip_name, _flip_key(flips), _flip_key(joint_flips),
-               ticks.tobytes())
+        key = (layout.width, layout.height, layout.error_strip, clip_name, _flip_key(flips),
+               _flip_key(joint_flips), ticks.tobytes())
         self.timeline.update(key, lambda batch, items: self._build_timeline(
             batch, items, layout, clip_name, ticks, flips or {}, joint_flips or {}))
         bar = layout.bar
@@ -214,9 +220,32 @@ class UiDraw:
         where = (layout.frame_label.right - PAD, layout.frame_label.y + layout.frame_label.height / 2, 0)
         if self.frame_text.position != where:
             self.frame_text.position = where
+        if strip is not None and layout.error_strip is not None:
+            self._strip_shown = strip
+            self.strip.update((id(strip), layout.width, layout.height), lambda batch, items: self._build_strip(
+                batch, items, layout.error_strip, *strip))
         with self._pixels(layout.width, layout.height):
             self.timeline.batch.draw()
+            if strip is not None and layout.error_strip is not None:
+                self.strip.batch.draw()
             self.dynamic.draw()
+
+    def _build_strip(self, batch, items, rect, columns, heights, colors) -> None:
+        """The error strip: its background, then one bar per column from the
+        bottom, ``heights`` of the strip (at least 1 pixel), each in its colour."""
+        self._rects(batch, items, [(rect.x, rect.y, rect.width, rect.height)], BAR_COLOR, 0)
+        if not len(columns):
+            return
+        tall = np.maximum(np.asarray(heights, np.float64) * (rect.height - 2), 1.0)
+        rects = np.column_stack([np.asarray(columns, np.float64), np.full(len(columns), rect.y + 1.0),
+                                 np.ones(len(columns)), tall])
+        rgba = np.column_stack([np.asarray(colors) * 255.0, np.full(len(columns), 255.0)])
+        count = 6 * len(rects)
+        items.append(self.program.vertex_list(
+            count, gl_draw.TRIANGLES, batch, self.groups[1],
+            position=("f", rect_triangles(rects)),
+            colors=("Bn", np.repeat(np.round(rgba).astype(np.uint8), 6, axis=0).reshape(-1).tolist()),
+            translation=("f", (0.0, 0.0) * count), rotation=("f", (0.0,) * count)))
 
     def _build_timeline(self, batch, items, layout, clip_name, ticks, flips, joint_flips) -> None:
         bar, name = layout.bar, layout.clip_name
@@ -299,7 +328,7 @@ class UiDraw:
 
     def delete(self) -> None:
         """Free every GL object."""
-        for layer in (self.timeline, self.inspector, self.clip_list):
+        for layer in (self.timeline, self.inspector, self.clip_list, self.strip):
             layer.delete()
         self.playhead.delete()
         self.frame_text.delete()

@@ -340,14 +340,23 @@ def test_compare_errors_are_one_line(tmp_path, args, status, message):
     assert "Traceback" not in result.stderr and result.stdout == ""
 
 
-def test_compare_without_json_is_not_in_the_window_yet():
-    """The window does not show the comparison yet: one clear usage line, B not read."""
-    result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), ASSET_BVH, "--compare",
-                             "/nonexistent/b.bvh", "--align", "rigid"],
-                            capture_output=True, text=True, timeout=60)
-    assert result.returncode == 2
+@pytest.mark.parametrize("args, status, message", [
+    (["--compare", "/nonexistent/b.bvh", "--align", "rigid"], 1, "/nonexistent/b.bvh: no such file"),
+    (["/nonexistent/b.bvh"], 1, "/nonexistent/b.bvh: no such file"),
+    (["--compare", "{a}", "--times", "1"], 2, "--times with --compare is for the report: add --json"),
+    (["--compare", "{a}", "--fps", "5"], 2, "--fps with --compare is for the report: add --json"),
+    (["{a}", "--info"], 2, "a second model is only used by the window"),
+    (["{a}", "--compare", "{a}"], 2, "a second model is only used by the window"),
+    (["--beside"], 2, "--beside is only used with --compare"),
+])
+def test_compare_in_the_window_checks_its_arguments_first(args, status, message):
+    """The window's comparison: B unreadable, or report-only options, fail before any window opens."""
+    args = [a.replace("{a}", ASSET_BVH) for a in args]
+    result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), ASSET_BVH, *args],
+                            capture_output=True, text=True, timeout=60, env={**os.environ, "DISPLAY": ""})
+    assert result.returncode == status, result.stderr
     lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "--compare is not shown in the window yet: add --json" in lines[0]
+    assert len(lines) == 1 and message in lines[0], lines
 
 
 @pytest.mark.parametrize("args, message", [
@@ -356,7 +365,7 @@ def test_compare_without_json_is_not_in_the_window_yet():
     (["--record", "x.mp4", "--fps", "0"], "--fps"),
     (["--record", "x.mp4", "--from", "3", "--to", "1"], "--from"),
     (["--record", "x.mp4", "--screenshot", "y.png"], "use only one of"),
-    (["--record", "x.mp4", "--compare", "b.bvh", "--json"], "--record with --compare"),
+    (["--record", "x.mp4", "--compare", "b.bvh", "--json"], "use only one of --compare --json"),
 ])
 def test_record_usage_errors(args, message):
     result = subprocess.run([sys.executable, os.path.join(ROOT, "main.py"), ASSET_BVH, *args],

@@ -23,7 +23,7 @@ def viewer():
 def test_systems_run_in_a_fixed_order(viewer):
     assert viewer.world.system_order() == [
         "UiInputSystem", "CameraControlSystem", "OverlayControlSystem", "PlaybackControlSystem",
-        "AnimationSystem", "HierarchySystem", "RootMotionSystem", "GhostSystem"]
+        "AnimationSystem", "FollowSystem", "HierarchySystem", "RootMotionSystem", "GhostSystem"]
 
 
 def test_the_viewer_logic_imports_no_gl():

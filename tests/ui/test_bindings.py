@@ -53,7 +53,8 @@ ADDED_KEYS = {"overlay.profile": ("F3",), "app.dismiss": ("BACKSPACE",),
               "ghosts.more": ("CTRL+PERIOD",), "ghosts.step_down": ("CTRL+BRACKETLEFT",),
               "ghosts.step_up": ("CTRL+BRACKETRIGHT",), "ghosts.unit": ("CTRL+F",),
               "ui.curves": ("CTRL+E",), "curves.mode": ("CTRL+D",), "curves.pin": ("CTRL+P",),
-              "app.record": ("CTRL+S",)}
+              "app.record": ("CTRL+S",), "compare.toggle": ("CTRL+B",), "compare.mode": ("CTRL+O",),
+              "compare.align": ("CTRL+A",)}
 ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
     "camera.look": ("RIGHT", "drag", ""), "camera.orbit": ("LEFT", "drag", ""),
     "camera.pan": ("MIDDLE", "drag", ""), "camera.zoom": ("WHEEL", "turn", ""),
@@ -71,7 +72,8 @@ ADDED_MOUSE = {         # (issue 14) the curve view
 def test_the_keys_are_the_ones_the_viewer_always_had():
     assert {b.action: b.keys for b in KEYS} == {**ORIGINAL_KEYS, **ADDED_KEYS}
     assert {b.action: (b.keys[0], b.gesture, b.place) for b in MOUSE} == {**ORIGINAL_MOUSE, **ADDED_MOUSE}
-    assert [b.action for b in BINDINGS if b.device == "drop"] == ["app.open"]
+    assert [(b.action, b.keys) for b in BINDINGS if b.device == "drop"] == [
+        ("app.open", ()), ("compare.open", ("SHIFT",))]         # (issue 14) dropped with Shift: B
 
 
 def test_every_binding_is_well_formed():
@@ -82,7 +84,10 @@ def test_every_binding_is_well_formed():
         assert b.section in bindings.SECTIONS and b.device in bindings.DEVICES
         assert b.when in ("", "fly", "orbit / follow", "clip list")
         assert b.help and b.doc
-        assert (len(b.keys) == 1) if b.device == "mouse" else (b.device == "drop") == (not b.keys)
+        if b.device == "mouse":
+            assert len(b.keys) == 1
+        else:                          # a drop's key is the modifier held while dropping
+            assert set(b.keys) <= {"SHIFT"} if b.device == "drop" else b.keys
     for row in {b.row for b in BINDINGS}:
         members = [b for b in BINDINGS if b.row == row]
         assert len({(b.section, b.when, b.help, b.doc, b.device, b.place) for b in members}) == 1, members
@@ -230,7 +235,16 @@ def _state(viewer):
             viewer._loading_path, viewer.status,
             (ui.clip_list.is_open, ui.clip_list.highlight, ui.inspector_shown, ui.trail_shown),
             (ui.curve_view.shown, ui.curve_view.mode, tuple(sorted(ui.curve_view.pins.items())),
-             ui.curve_view.window(playback.duration), ui.curve_view.height_share))
+             ui.curve_view.window(playback.duration), ui.curve_view.height_share),
+            _comparison_state(viewer))
+
+
+def _comparison_state(viewer):
+    comparing = viewer.ui.comparing
+    if comparing is None:
+        return None
+    group = comparing.slot_b.group
+    return comparing.mode, comparing.align, tuple(np.round(group.placement[0, :3, 3], 9))
 
 
 def _select_joint_with(viewer, test):
@@ -257,6 +271,11 @@ def _setup(viewer, action):
         viewer.show_error("an error to dismiss")
     if action == "app.record":                     # no real recording here (tests/app/test_viewer.py)
         viewer.record_runner = _FinishedProcess
+    if action.startswith("compare."):              # B: the same file (its own model)
+        viewer.compare.path = model_path(MAN)
+        if action != "compare.toggle":
+            viewer.compare.wanted = True
+            viewer.compare.load_now()
     if action == "select.parent":
         _select_joint_with(viewer, lambda tree, j: tree.parent[j] >= 0)
     if action == "select.child":
@@ -292,7 +311,7 @@ def test_every_key_binding_has_an_effect(action):
             if action == "camera.fast":
                 viewer.input.press(bindings.key_for("fly.forward"))
             viewer.input.press(key)
-            if action.startswith("app."):
+            if action.startswith(("app.", "compare.")):
                 viewer.tick(1 / 60)            # the viewer's own keys are read per frame
             else:
                 viewer.step_once(1 / 60)
@@ -464,6 +483,18 @@ def test_every_mouse_binding_has_an_effect(action):
     try:
         before, after = _mouse_effect(viewer, action)
         assert before != after, action
+    finally:
+        viewer.close()
+
+
+def test_dropping_a_file_with_shift_compares_with_it():
+    viewer = _viewer()
+    try:
+        other = str(ROOT / "assets" / "models" / "01_01.bvh")
+        viewer.input.compare_dropped.append(other)
+        viewer.tick(1 / 60)
+        assert viewer.compare.path == other and viewer._loading_path is None
+        assert viewer.status.startswith("loading 01_01.bvh to compare")
     finally:
         viewer.close()
 

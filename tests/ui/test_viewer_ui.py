@@ -110,7 +110,8 @@ def test_press_on_the_bar_pauses_and_jumps_to_the_time_under_x(cmu):
     assert playback.seconds == pytest.approx(final) and not playback.playing
     state = cmu.ui.timeline_state()
     assert state[1] == pytest.approx(final) and state[2] == pytest.approx(playback.duration)
-    assert state[-1] is False                       # not scrubbing: the playhead's normal colour
+    assert state[-2] is False                       # not scrubbing: the playhead's normal colour
+    assert state[-1] is None                        # no comparison: no error strip
 
 
 def test_presses_outside_the_timeline_are_not_taken(cmu):
