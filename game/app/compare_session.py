@@ -24,6 +24,7 @@ import numpy as np
 
 from components.character.follow import Follows
 from components.character.playback import Character, Playback
+from game.anim import posing
 from game.core.errors import ModelError
 from game.ui import bindings, camera_math
 from game.ui.comparison import Comparing, playback_clip
@@ -102,7 +103,7 @@ class CompareSession:
 
     # --- the viewer's calls
     def poll(self) -> None:
-        """Main thread, every frame: a finished load of B; B's keys; A's clip changes."""
+        """Main thread, every frame before the steps: a finished load of B; B's keys."""
         if self._future is not None and self._future.done():
             future, self._future = self._future, None
             try:
@@ -122,10 +123,10 @@ class CompareSession:
             self._place()
         if viewer._take_keys(ALIGN_KEYS) and self._measured(self.comparing.cycle_align):
             self.align = self.comparing.align
-        self.follow_clip()
 
     def follow_clip(self) -> None:
-        """A plays another clip (or another model): B plays its match, measured again."""
+        """After the steps: A plays another clip than was measured, so B plays
+        its match (posed at once), measured again."""
         comparing, playback = self.comparing, self.viewer.playback()
         if comparing is None or playback is None or self.entity is None:
             return
@@ -136,8 +137,10 @@ class CompareSession:
         if self._measured(lambda: comparing.rebuild(model, clip_a)) is None:
             return
         slot = comparing.slot_b
-        slot.group.clip[slot.row] = _playback_index(comparing)
-        slot.group.seconds[slot.row] = 0.0
+        group, row = slot.group, slot.row
+        group.clip[row] = _playback_index(comparing)
+        group.seconds[row] = min(playback.seconds, float(group.library.durations[group.clip[row]]))
+        posing.pose(group, slice(row, row + 1), self.viewer.world.reference)   # shown so at once
 
     def detach(self) -> None:
         """Before A's characters are replaced (the store is cleared): B's entity goes."""

@@ -466,12 +466,14 @@ class Viewer:
                 self.input.end_step()
         if steps:
             self.frame_timings = dict(self.timings)
+            self.compare.follow_clip()           # A switched clips in these steps: B follows
         return steps
 
     def step_once(self, dt: float = 0.0) -> None:
         """Run every system once with ``dt`` (offscreen rendering, tests)."""
         self.world.step(dt)
         self.input.end_step()
+        self.compare.follow_clip()
 
     def playback(self) -> Playback | None:
         if self.character is None:

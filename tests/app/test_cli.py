@@ -340,6 +340,18 @@ def test_compare_errors_are_one_line(tmp_path, args, status, message):
     assert "Traceback" not in result.stderr and result.stdout == ""
 
 
+def test_compare_screenshot_shows_b(tmp_path):
+    """``--compare B --screenshot``: the picture has B and the error strip (it differs from A alone)."""
+    import imageio.v3 as iio
+    reduced = os.path.join(ROOT, "assets", "models", "01_01_every6.bvh")
+    for name, extra in (("a.png", []), ("ab.png", ["--compare", reduced, "--beside"])):
+        result = run(ASSET_BVH, "--screenshot", str(tmp_path / name), "--time", "3", "--size", "320x200",
+                     *extra)
+        assert result.returncode == 0, result.stderr
+    alone, compared = iio.imread(tmp_path / "a.png"), iio.imread(tmp_path / "ab.png")
+    assert alone.shape == compared.shape and np.any(alone != compared)
+
+
 @pytest.mark.parametrize("args, status, message", [
     (["--compare", "/nonexistent/b.bvh", "--align", "rigid"], 1, "/nonexistent/b.bvh: no such file"),
     (["/nonexistent/b.bvh"], 1, "/nonexistent/b.bvh: no such file"),

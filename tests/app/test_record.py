@@ -444,3 +444,23 @@ def test_an_interrupted_recording_leaves_no_video(tmp_path, monkeypatch, name):
     assert os.listdir(tmp_path) == []
     assert len(encoders) == (1 if name.endswith(".mp4") else 2)        # the GIF's palette, then the GIF
     assert all(p.poll() is not None for p in encoders)                # no encoder left running
+
+
+def test_a_comparison_is_recorded_too(tmp_path):
+    """``--record`` with ``--compare``: B (beside, tinted) in every frame, the
+    frame count as without it, and A and B move together."""
+    from builders import edited_bvh
+
+    cmu = os.path.join(ROOT, "assets", "models", "01_01.bvh")
+
+    def shift(columns, frames):
+        frames[:, columns["Hips"]["Xposition"]] += 15.0
+    other = edited_bvh(cmu, tmp_path / "shifted.bvh", shift)
+    count = record.record(cmu, str(tmp_path / "frame_%04d.png"), fps=10, start=2.0, end=2.2,
+                          size=(480, 270), compare=other, beside=True)
+    assert count == 3
+    frames = [read(p) for p in pngs(str(tmp_path), count)]
+    for image in frames:
+        r, g, b = (image[..., k].astype(int) for k in range(3))
+        assert ((b > g + 25) & (r > g + 5)).sum() > 50              # B's tint
+    assert all(np.any(a != b) for a, b in zip(frames, frames[1:]))
