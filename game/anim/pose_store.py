@@ -92,30 +92,36 @@ class CharacterGroup:
             return
         capacity = max(rows, 2 * capacity, 4)
         for name, (shape, dtype) in self._shapes.items():
-            grown = np.full((capacity,) + shape, np.nan, dtype) if np.dtype(dtype).kind == "f" else \
-                np.zeros((capacity,) + shape, dtype)
+            grown = np.empty((capacity,) + shape, dtype)    # add_rows writes every field of a new row
             grown[:self.count] = self._buffers[name][:self.count]
             self._buffers[name] = grown
 
     def add(self, clip: int, seconds: float = 0.0, speed: float = 1.0, playing: bool = True,
             loop: bool = True, placement: np.ndarray | None = None) -> CharacterSlot:
         """Append one character; its pose is NaN until the systems run."""
-        self._reserve(self.count + 1)
-        row = self.count
+        return self.add_rows(1, clip, seconds, speed, playing, loop, placement)[0]
+
+    def add_rows(self, count: int, clip: int, seconds: float = 0.0, speed: float = 1.0,
+                 playing: bool = True, loop: bool = True,
+                 placement: np.ndarray | None = None) -> list[CharacterSlot]:
+        """Append ``count`` characters alike (as :meth:`add` each, in one
+        go: the posing of many times at once); their slots."""
+        self._reserve(self.count + count)
+        rows = slice(self.count, self.count + count)
         values = {"clip": clip, "seconds": seconds, "speed": speed, "playing": playing,
                   "loop": loop, "placement": np.eye(4) if placement is None else placement,
                   "origin": seconds, "ticks": 0, "written": np.nan, "anchor_speed": np.nan,
                   "anchor_clip": -1, "anchor_loop": loop, "fade_elapsed": 0.0, "fade_duration": 0.0,
                   "hold": np.nan}
         for name, value in values.items():
-            self._buffers[name][row] = value
+            self._buffers[name][rows] = value
         for name in ("local_t", "local_q", "local_s", "world", "fade_t", "fade_q", "fade_s",
                      "weights", "fade_w"):
-            self._buffers[name][row] = np.nan
-        slot = CharacterSlot(self, row)
-        self.slots.append(slot)
-        self.count += 1
-        return slot
+            self._buffers[name][rows] = np.nan
+        slots = [CharacterSlot(self, row) for row in range(rows.start, rows.stop)]
+        self.slots += slots
+        self.count += count
+        return slots
 
     def remove(self, slot: CharacterSlot) -> None:
         """Remove a character: the last row moves into its row."""

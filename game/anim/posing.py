@@ -46,8 +46,7 @@ def pose_at(model: Model, clip: int, seconds, library: ClipLibrary | None = None
     times = np.atleast_1d(np.asarray(seconds, np.float64))
     if group is None or group.model is not model or group.count != len(times):
         group = CharacterGroup(model, library, dtype)
-        for _ in times:
-            group.add(clip, 0.0, playing=False, loop=False)
+        group.add_rows(len(times), clip, 0.0, playing=False, loop=False)
     group.clip[:] = clip
     group.seconds[:] = times
     group.placement[:] = np.eye(4) if placement is None else placement
