@@ -39,13 +39,15 @@ class CompareSession:
     """The comparison of one :class:`~game.app.viewer.Viewer` (see the module doc)."""
 
     def __init__(self, viewer, prepare, path: str | None = None, shown: bool = False,
-                 align: str = "none", clip_key=None, mode: str = "over"):
+                 align: str = "none", clip_key=None, mode: str = "over", synchronous: bool = False):
         """``prepare(path)`` loads a model and makes it ready
         (game.app.viewer.prepare); ``path``: B's file (None: none yet);
         ``shown``: open it once A is shown; ``align``, ``clip_key`` (``--clip-b``) and ``mode`` as for
-        :class:`~game.ui.comparison.Comparing`."""
+        :class:`~game.ui.comparison.Comparing`; ``synchronous``: B loads on
+        the calling thread (offscreen), not in the viewer's loading thread."""
         self.viewer = viewer
         self.prepare = prepare
+        self.synchronous = synchronous
         self.path = path
         self.wanted = bool(shown and path)
         self.align, self.clip_key, self.mode = align, clip_key, mode
@@ -147,9 +149,15 @@ class CompareSession:
         self._despawn()
 
     def attach(self) -> None:
-        """After A is shown: B again, when it is wanted and loaded."""
-        if self.wanted and self.prepared is not None and self.prepared_path == self.path:
+        """After A is shown: B again when it is wanted (loading it first when it is not yet)."""
+        if not self.wanted:
+            return
+        if self.prepared is not None and self.prepared_path == self.path:
             self._show()
+        elif self.synchronous:
+            self.load_now()
+        elif self._future is None:
+            self.open(self.path)
 
     # --- inside
     def _loaded(self, prepared) -> None:

@@ -189,15 +189,13 @@ class Viewer:
         self.on_report = None    # called with the comparison's matching line (the window: stdout)
         self.compare = CompareSession(self, prepare, compare or second, shown=compare is not None,
                                       align=align, clip_key=clip_b,
-                                      mode="beside" if beside else "over")
+                                      mode="beside" if beside else "over", synchronous=synchronous)
         self._future = None
         self._loading_path = None
         self._keep_state = False             # the load under way is F5's: keep the working state
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
         if synchronous:
-            self._install(prepare(path, clip_key, kernels == "wait"))
-            if self.compare.wanted:
-                self.compare.load_now()
+            self._install(prepare(path, clip_key, kernels == "wait"))      # B too (compare)
         else:
             self.open(path, clip_key)
 

@@ -9,12 +9,13 @@ import esper
 import numpy as np
 import pytest
 
-from builders import edited_bvh
 from components.character.follow import Follows
 from components.character.playback import Playback
 from game.anim import posing
 from game.app.viewer import STEP, Viewer
 from game.ui import bindings
+
+from builders import edited_bvh
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")
@@ -213,5 +214,19 @@ def test_shifted_b_shows_its_error_now(tmp_path):
         view.input.press(bindings.key_for("compare.align"))
         view.tick(STEP)
         assert np.nanmax(view.ui.comparing.error_now(view.playback().seconds)) < 1e-4
+    finally:
+        view.close()
+
+
+def test_the_window_s_viewer_loads_b_once_a_is_shown():
+    """Not synchronous (the window): A loads, then B in the same background thread."""
+    view = Viewer(CMU, compare=REDUCED)
+    try:
+        view._future.result()
+        view.tick(STEP)                                   # A shown: B's load starts
+        assert view.playback() is not None and view.compare._future is not None
+        view.compare._future.result()
+        view.tick(STEP)
+        assert view.ui.comparing is not None and view.error is None
     finally:
         view.close()

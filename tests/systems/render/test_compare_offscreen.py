@@ -11,8 +11,9 @@ import os
 import numpy as np
 import pytest
 
-from builders import edited_bvh
 from game.ui import bindings, comparison
+
+from builders import edited_bvh
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 CMU = os.path.join(ROOT, "assets", "models", "01_01.bvh")
