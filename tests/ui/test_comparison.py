@@ -143,3 +143,20 @@ def test_the_hud_lines_name_b_the_matching_and_the_errors(cmu, reduced):
         Comparing(reduced, None, mode="sideways")
     with pytest.raises(ValueError, match="align"):
         Comparing(reduced, None, align="sideways")
+
+
+def test_the_shipped_b_is_the_reducer_s_output(tmp_path):
+    """assets/models/01_01_every6.bvh is scripts/reduce_bvh.py's output for
+    01_01.bvh: frames 0, 6, 12, ... and a frame time 6 times as long."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("reduce_bvh", os.path.join(ROOT, "scripts", "reduce_bvh.py"))
+    reducer = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(reducer)
+    out = tmp_path / "b.bvh"
+    assert reducer.reduce_bvh(CMU, 6, str(out)) == 459              # ceil(2752 / 6)
+    assert out.read_text() == open(REDUCED).read()
+    lines = out.read_text().splitlines()
+    motion = lines.index("MOTION")
+    assert lines[motion + 1:motion + 3] == ["Frames: 459", "Frame Time: 0.0499998"]
+    source = open(CMU).read().splitlines()
+    assert lines[motion + 3 + 2] == source[motion + 3 + 12]          # the third kept frame: frame 12
