@@ -49,6 +49,13 @@ def build_parser() -> argparse.ArgumentParser:
                         help="write world poses at --times as JSON ('-' for stdout), then exit")
     parser.add_argument("--times", help="comma-separated seconds for --export-poses or --compare, "
                                         "e.g. 0,0.5,1.25")
+    parser.add_argument("--export", metavar="OUT.glb|OUT.gltf",
+                        help="write the model as glTF 2.0 (skeleton, skins, meshes, materials, "
+                             "every clip or --clip NAME|INDEX|all), then exit")
+    parser.add_argument("--reduce", metavar="TOL",
+                        help="with --export: drop the keys interpolation reproduces, keeping every "
+                             "world position within TOL (model units, or a percentage of the "
+                             "skeleton size: 0.1%%)")
     parser.add_argument("--vertices", action="store_true",
                         help="with --export-poses: also every mesh's morph weights and its morphed, "
                              "skinned world-space vertices and normals")
@@ -123,8 +130,13 @@ def parse_times(text: str | None) -> list[float]:
 
 def run(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
-    if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot, args.record)) > 1:
-        raise UsageError("use only one of --info, --export-poses, --screenshot and --record")
+    if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot, args.record, args.export)) > 1:
+        raise UsageError("use only one of --info, --export-poses, --export, --screenshot and --record")
+    if args.reduce is not None and not args.export:
+        raise UsageError("--reduce is only used with --export, e.g. main.py MODEL --export out.glb "
+                         "--reduce 0.1%")
+    if args.export and (args.compare or args.second):
+        raise UsageError("--export writes one model: leave out the second one")
     check_record_args(args)
     compare_times = check_compare_args(args)
     if args.export_poses:
@@ -163,11 +175,16 @@ def run(argv: list[str]) -> int:
         return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select,
                            args.inspector, **_view_options(args))
     from game.io.load import load_model
+    if args.export:
+        from game.io.export.gltf import check_output
+        check_output(args.export)                      # before the load: a bad name fails at once
     model = load_model(args.model)
     model.source = args.model
-    clip = model.find_clip(args.clip)
+    clip = model.find_clip(args.clip) if not (args.export and str(args.clip).lower() == "all") else -1
     if args.json:
         return run_compare(model, clip, args, compare_times)
+    if args.export:
+        return run_export(model, args)
     if args.export_poses:
         from game.analysis import pose_export
         pose_export.write_json(pose_export.export_poses(model, clip, times, args.vertices), args.export_poses)
@@ -232,6 +249,16 @@ def check_compare_args(args) -> list[float] | None:
     if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
         raise UsageError(f"--fps must be a positive number of samples per second, not {args.fps:g}")
     return parse_times(args.times) if args.times is not None else None
+
+
+def run_export(model, args) -> int:
+    """``MODEL --export OUT [--clip NAME|INDEX|all] [--reduce TOL]``: write
+    the glTF file; print what was written (and each clip's reduction)."""
+    from game.io.export.gltf import export_gltf
+    result = export_gltf(model, args.export, args.clip, reduce=args.reduce)
+    for line in result.report_lines():
+        print(line)
+    return 0
 
 
 def run_compare(model, clip: int, args, times: list[float] | None) -> int:
