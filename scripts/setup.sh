@@ -7,7 +7,8 @@
 #   scripts/setup.sh --test   also the real test models (assimp-testmodels), the
 #                             system libassimp5 (the loader tests run on both
 #                             libraries), Mesa's EGL + software OpenGL for offscreen
-#                             rendering and Xvfb (the real window's tests)
+#                             rendering and Xvfb (the real window's tests), and Node.js
+#                             + npm with the glTF tools of tools/gltf (npm ci)
 # Missing system packages come from apt-get: directly as root, else through sudo;
 # without either (or on another system) the step says what to install and goes on.
 # Python packages are pinned in requirements.txt and installed into .venv/
@@ -23,6 +24,9 @@ if [[ "${1:-}" == "--test" ]]; then
     packages+=(assimp-testmodels libassimp5 libegl-mesa0 libgl1-mesa-dri)
     # a virtual display for the real window's drag-and-drop test (tests/app/test_xdnd.py)
     command -v Xvfb >/dev/null 2>&1 || packages+=(xvfb)
+    # Node.js and npm for the glTF tools of the export tests (tools/gltf: glTF-Validator, three.js)
+    command -v node >/dev/null 2>&1 || packages+=(nodejs)
+    command -v npm >/dev/null 2>&1 || packages+=(npm)
 fi
 
 say() { echo "setup: $*" >&2; }
@@ -120,5 +124,27 @@ if [[ "${1:-}" == "--test" ]]; then
         say "installing the test packages (pinned in requirements-test.txt)"
         .venv/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-test.txt
         echo "$test_hash" > "$test_stamp"
+    fi
+
+    # the glTF tools of the export tests: the Khronos glTF-Validator and three.js, pinned in
+    # tools/gltf/package-lock.json (re-installed when it changes); without Node.js the tests
+    # that need them fail, naming what to install
+    node_stamp=tools/gltf/node_modules/.lock.sha256
+    node_hash=$(sha256 tools/gltf/package-lock.json)
+    if [[ "$(cat "$node_stamp" 2>/dev/null)" != "$node_hash" ]] ||
+       [[ ! -d tools/gltf/node_modules/gltf-validator ]] || [[ ! -d tools/gltf/node_modules/three ]]; then
+        if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+            say "Node.js and npm are not available: the glTF export tests will fail until they are" \
+                "(Debian/Ubuntu: apt-get install nodejs npm; then run ./test.sh again)"
+        else
+            say "installing the glTF test tools into tools/gltf/node_modules with npm ci" \
+                "(pinned in tools/gltf/package-lock.json: gltf-validator, three)"
+            if (cd tools/gltf && npm ci --no-audit --no-fund >&2); then
+                echo "$node_hash" > "$node_stamp"
+            else
+                say "npm ci failed in tools/gltf: the glTF export tests will fail until it works" \
+                    "(cd tools/gltf && npm ci)"
+            fi
+        fi
     fi
 fi
