@@ -135,6 +135,12 @@ def run(argv: list[str]) -> int:
     if args.reduce is not None and not args.export:
         raise UsageError("--reduce is only used with --export, e.g. main.py MODEL --export out.glb "
                          "--reduce 0.1%")
+    if args.reduce is not None:
+        from game.anim.reduce import parse_tolerance
+        try:
+            parse_tolerance(args.reduce, 1.0)           # its form; a percentage needs the model's size
+        except ValueError as exc:
+            raise UsageError(f"--reduce: {exc}") from None
     if args.export and (args.compare or args.second):
         raise UsageError("--export writes one model: leave out the second one")
     check_record_args(args)
@@ -166,7 +172,7 @@ def run(argv: list[str]) -> int:
                               args.crowd, select=args.select, inspector=args.inspector,
                               **_view_options(args))
         return 0
-    if not (args.info or args.export_poses or args.json):
+    if not (args.info or args.export_poses or args.json or args.export):
         from game.io.load import check_readable
         check_readable(args.model)
         for other in (args.compare, args.second):

@@ -1,5 +1,6 @@
-"""Where the window's record key writes and what it runs (no GL, no viewer:
-:mod:`game.app.viewer` imports this; :mod:`game.app.record` does the recording)."""
+"""Where the window's record and export keys write and what they run (no
+GL, no viewer: :mod:`game.app.viewer` imports this; :mod:`game.app.record`
+does the recording, :mod:`game.io.export.gltf` the export)."""
 from __future__ import annotations
 
 import os
@@ -29,9 +30,7 @@ def window_command(model: str, out: str, clip: int | str, size: tuple[int, int],
     (its own process: the window's GL context stays its own) to record what
     it shows: ``main.py MODEL --record OUT --clip CLIP --fps FPS --size WxH``
     and the crowd, the selected joint and the inspector when set."""
-    main = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                        "main.py")
-    command = [sys.executable, main, model, "--record", out, "--clip", str(clip), "--fps", f"{fps:g}",
+    command = [sys.executable, _main(), model, "--record", out, "--clip", str(clip), "--fps", f"{fps:g}",
                "--size", f"{size[0]}x{size[1]}"]
     if crowd > 1:
         command += ["--crowd", str(crowd)]
@@ -40,3 +39,13 @@ def window_command(model: str, out: str, clip: int | str, size: tuple[int, int],
     if inspector:
         command += ["--inspector"]
     return command
+
+
+def export_command(model: str, out: str) -> list[str]:
+    """``main.py MODEL --export OUT`` (every clip), as the export key runs it."""
+    return [sys.executable, _main(), model, "--export", out]
+
+
+def _main() -> str:
+    return os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                        "main.py")

@@ -16,7 +16,6 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import os
-import subprocess
 from dataclasses import dataclass
 
 import esper
@@ -32,6 +31,7 @@ from game.anim.crossfade import DEFAULT_SECONDS as CROSSFADE_SECONDS
 from game.app import startup_trace
 from game.app.compare_session import CompareSession
 from game.app.frame_clock import FixedStepper
+from game.app.jobs import Jobs
 from game.app.working_state import WorkingState
 from game.app.world import World
 from game.core.errors import ModelError, ViewerError
@@ -48,6 +48,7 @@ RELOAD_KEYS = frozenset(bindings.keys_for("app.reload"))
 CROWD_ADD_KEYS = frozenset(bindings.keys_for("app.crowd_add"))
 CROWD_REMOVE_KEYS = frozenset(bindings.keys_for("app.crowd_remove"))
 RECORD_KEYS = frozenset(bindings.keys_for("app.record"))
+EXPORT_KEYS = frozenset(bindings.keys_for("app.export"))
 DISMISS_KEYS = frozenset(bindings.keys_for("app.dismiss"))     # read by tick: the error goes
 
 
@@ -152,9 +153,8 @@ class Viewer:
         self._trace = startup_trace.StartupTrace() if startup_trace.enabled() else None
         self.path = path
         self._select = select
-        self._recording = None               # (process, output path) of the record key's recording
+        self.jobs = Jobs()                   # the record and export keys' background processes
         self.viewport = (1280, 720)          # the window's size (set_viewport): the recordings' size
-        self.record_runner = subprocess.Popen     # how it is started (tests give another)
         self._inspector = inspector
         self._curves = curves
         self.crowd_size = max(1, int(crowd))
@@ -310,7 +310,7 @@ class Viewer:
         playing); the status line says where, and when it is done.  Returns
         the output path, None when there is nothing to record or one runs."""
         playback = self.playback()
-        if playback is None or (self._recording is not None and self._recording[0].poll() is None):
+        if playback is None or self.jobs.busy("recording"):
             return None
         from game.app import record_paths as record
         model = self.model
@@ -329,28 +329,36 @@ class Viewer:
             command += ["--compare", self.compare.path, "--align", comparing.align]
             command += ["--clip-b", str(comparing.clip_b)] if comparing.clip_b >= 0 else []
             command += ["--beside"] * (comparing.mode == "beside")
-        try:
-            process = self.record_runner(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                         stderr=subprocess.PIPE, text=True)
-        except OSError as exc:
-            self.show_error(f"{out}: cannot start the recording ({exc})")
+        return self._start_job("recording", command, out, "recorded {out}")
+
+    def export_model(self) -> str | None:
+        """Export the model shown (every clip) as a GLB next to it, in a
+        background process (``main.py --export``); the status line says
+        where, and what was written when it is done.  Returns the output
+        path, None when there is nothing to export or one runs."""
+        if self.model is None or self.jobs.busy("export"):
             return None
-        self._recording = (process, out)
-        self.status = f"recording {os.path.basename(out)} in the background ..."
+        from game.app import record_paths
+        out = record_paths.output_next_to(self.path, ext=".glb")
+        return self._start_job("export", record_paths.export_command(self.path, out), out, "{stdout}")
+
+    def _start_job(self, kind: str, command: list[str], out: str, done: str) -> str | None:
+        try:
+            self.jobs.start(kind, command, out, done)
+        except OSError as exc:
+            self.show_error(f"{out}: cannot start the {kind} ({exc})")
+            return None
+        verb = "recording" if kind == "recording" else "exporting"
+        self.status = f"{verb} {os.path.basename(out)} in the background ..."
         return out
 
-    def _poll_recording(self) -> None:
-        """A background recording that ended: where it went, or its one-line error."""
-        if self._recording is None or self._recording[0].poll() is None:
-            return
-        process, out = self._recording
-        self._recording = None
-        errors = (process.communicate()[1] or "").strip().splitlines()
-        if process.returncode == 0:
-            self.status = f"recorded {out}"
-        else:
-            self.show_error(errors[-1].removeprefix("main.py: error: ") if errors else
-                            f"{out}: recording failed (exit status {process.returncode})")
+    def _poll_jobs(self) -> None:
+        """Background jobs that ended: what they wrote, or their one-line error."""
+        for ok, line in self.jobs.finished():
+            if ok:
+                self.status = line
+            else:
+                self.show_error(line)
 
     def select_joint(self, name: str) -> None:
         """Select the visible joint called ``name`` (its inspector and trail
@@ -414,7 +422,9 @@ class Viewer:
             self.reload()
         if self._take_keys(RECORD_KEYS):
             self.record_clip()
-        self._poll_recording()
+        if self._take_keys(EXPORT_KEYS):
+            self.export_model()
+        self._poll_jobs()
         if self.character is not None:
             change = bindings.CROWD_STEP * (sum(k in CROWD_ADD_KEYS for k in self.input.pressed)
                                             - sum(k in CROWD_REMOVE_KEYS for k in self.input.pressed))

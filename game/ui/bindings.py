@@ -234,6 +234,10 @@ _ROWS = (
     ("file", "", "record the clip to an MP4 next to the model",
      "record the clip as the window shows it to an MP4 next to the model, in the background "
      "(`--record` does it from the command line)", (("app.record", "CTRL+S"),)),
+    ("file", "", "export the model as glTF (.glb) next to it",
+     "export the model (skeleton, skins, meshes, every clip) as glTF 2.0 to a .glb next to it, in "
+     "the background (`--export` does it from the command line); the status line says what was "
+     "written", (("app.export", "CTRL+X"),)),
     ("file", "", "dismiss the error message", "dismiss the error message (it stays until then, "
      "or until the next message replaces it)", (("app.dismiss", "BACKSPACE"),)),
     ("file", "", "quit (closes the clip list first when open)", None, (("app.quit", "ESCAPE"),)),

@@ -171,7 +171,7 @@ def test_the_record_key_records_the_comparison_too(viewer):
         def communicate(self):
             return "", ""
 
-    viewer.record_runner = Finished
+    viewer.jobs.runner = Finished
     press(viewer, "compare.mode")
     viewer.record_clip()
     command = commands[0]

@@ -383,12 +383,12 @@ def test_the_record_key_records_the_clip_next_to_the_model(tmp_path):
         v.ui.curve_view.shown = True
         out = v.record_clip()
         assert out == str(tmp_path / "tiny_Motion.mp4")
-        process, _ = v._recording
+        process = v.jobs.running["recording"].process
         assert "--record" in process.args and "160x90" in process.args and "--curves" in process.args
         assert v.status == "recording tiny_Motion.mp4 in the background ..."
         assert v.record_clip() is None                  # one at a time
         process.wait(timeout=120)
-        v._poll_recording()
+        v._poll_jobs()
         assert v.status == f"recorded {out}" and os.path.getsize(out) > 0
     finally:
         v.close()
@@ -401,11 +401,33 @@ def test_a_failed_recording_shows_its_error(tmp_path):
     try:
         v.set_viewport(160, 90)
         import subprocess as sp
-        v.record_runner = lambda command, **kw: sp.Popen(
+        v.jobs.runner = lambda command, **kw: sp.Popen(
             [sys.executable, "-c", "import sys; sys.exit('main.py: error: out.mp4: no encoder')"], **kw)
         v.record_clip()
-        v._recording[0].wait(timeout=60)
-        v._poll_recording()
+        v.jobs.running["recording"].process.wait(timeout=60)
+        v._poll_jobs()
         assert v.status == "error: out.mp4: no encoder"
+    finally:
+        v.close()
+
+
+def test_the_export_key_writes_a_glb_next_to_the_model(tmp_path):
+    """Ctrl+X: main.py --export runs in the background; the status then
+    shows what it wrote, and the file is there."""
+    model = tmp_path / "tiny.bvh"
+    model.write_text(TINY_BVH)
+    v = Viewer(str(model), synchronous=True)
+    try:
+        v.input.press("CTRL+X")
+        v.tick(1 / 60)
+        out = str(tmp_path / "tiny.glb")
+        assert v.status == "exporting tiny.glb in the background ..."
+        assert v.export_model() is None                 # one at a time
+        v.jobs.running["export"].process.wait(timeout=120)
+        v._poll_jobs()
+        assert v.status.startswith(f"wrote {out} (") and "1 clip" in v.status
+        with open(out, "rb") as handle:
+            assert handle.read(4) == b"glTF"
+        assert v.export_model() == str(tmp_path / "tiny_2.glb")    # never over an earlier one
     finally:
         v.close()

@@ -54,7 +54,7 @@ ADDED_KEYS = {"overlay.profile": ("F3",), "app.dismiss": ("BACKSPACE",),
               "ghosts.step_up": ("CTRL+BRACKETRIGHT",), "ghosts.unit": ("CTRL+F",),
               "ui.curves": ("CTRL+E",), "curves.mode": ("CTRL+D",), "curves.pin": ("CTRL+P",),
               "app.record": ("CTRL+S",), "compare.toggle": ("CTRL+B",), "compare.mode": ("CTRL+O",),
-              "compare.align": ("CTRL+A",)}
+              "compare.align": ("CTRL+A",), "app.export": ("CTRL+X",)}
 ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
     "camera.look": ("RIGHT", "drag", ""), "camera.orbit": ("LEFT", "drag", ""),
     "camera.pan": ("MIDDLE", "drag", ""), "camera.zoom": ("WHEEL", "turn", ""),
@@ -269,8 +269,8 @@ def _setup(viewer, action):
         viewer.ui.user_selected = True             # K shows the selected joint's weights
     if action == "app.dismiss":
         viewer.show_error("an error to dismiss")
-    if action == "app.record":                     # no real recording here (tests/app/test_viewer.py)
-        viewer.record_runner = _FinishedProcess
+    if action in ("app.record", "app.export"):    # no real job here (tests/app/test_viewer.py)
+        viewer.jobs.runner = _FinishedProcess
     if action.startswith("compare."):              # B: the same file (its own model)
         viewer.compare.path = model_path(MAN)
         if action != "compare.toggle":

@@ -11,6 +11,7 @@ Written atomically (:func:`.gltf_buffer.write_atomically`).
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass, field
 
@@ -38,6 +39,7 @@ class ClipExport:
     channels: int
     keys: int
     exact: int
+    reduction: object = None          # game.anim.reduce.Reduction with --reduce, else None
 
 
 @dataclass
@@ -59,6 +61,18 @@ class Export:
         return (f"wrote {self.out} ({self.size / 1024:.0f} kB): {self.nodes} joint nodes, "
                 f"{self.meshes} mesh{'es' * (self.meshes != 1)}, {clips}")
 
+    def report_lines(self) -> list[str]:
+        """The summary, then per reduced clip its keys before and after, the
+        ratio and the largest error found, then the warnings."""
+        lines = [self.summary()]
+        for clip in self.clips:
+            r = clip.reduction
+            if r is not None:
+                lines.append(f"clip '{clip.name}': reduced {r.keys_before} -> {r.keys_after} keys "
+                             f"({r.keys_after / max(r.keys_before, 1):.1%} kept), max error "
+                             f"{r.max_error:.3g} (tolerance {r.tolerance:.3g}) in {r.seconds:.2f} s")
+        return lines + [f"warning: {w}" for w in self.warnings]
+
 
 def check_output(out: str) -> None:
     """OutputError unless ``out`` ends in .glb or .gltf and its folder exists."""
@@ -77,10 +91,31 @@ def clip_indices(model: Model, key) -> list[int]:
     return [model.find_clip(key)]
 
 
-def export_gltf(model: Model, out: str, clip_key=None) -> Export:
-    """Write ``model`` (clips ``clip_key``: see :func:`clip_indices`) to ``out``."""
+def reduced(model: Model, clips: list[int], tolerance: str):
+    """(a model whose clips ``clips`` are reduced to ``tolerance`` (text: a
+    length in model units, or "0.1%" of the skeleton size; see
+    :func:`game.anim.reduce.parse_tolerance`), the Reduction per clip index).
+    Raises ValueError for a bad tolerance."""
+    from game.anim import reduce as reducing
+    out, reductions = list(model.clips), {}
+    for index in clips:
+        size = reducing.skeleton_size(model, index)
+        result = reducing.reduce_clip(model, index, reducing.parse_tolerance(tolerance, size))
+        out[index], reductions[index] = result.clip, result
+    return dataclasses.replace(model, clips=out), reductions
+
+
+def export_gltf(model: Model, out: str, clip_key=None, reduce: str | None = None) -> Export:
+    """Write ``model`` (clips ``clip_key``: see :func:`clip_indices`) to
+    ``out``; ``reduce``: a tolerance to reduce the keys to first (:func:`reduced`)."""
     check_output(out)
     clips = clip_indices(model, clip_key)
+    reductions = {}
+    if reduce is not None:
+        try:
+            model, reductions = reduced(model, clips, reduce)
+        except ValueError as exc:
+            raise ModelError(model.source, f"--reduce {reduce}: {exc}") from None
     document, buffer, result = _document(), BinaryBuffer(), Export(out, 0)
     library = ClipLibrary.for_model(model)
     nodes = joint_nodes(model)
@@ -95,6 +130,7 @@ def export_gltf(model: Model, out: str, clip_key=None) -> Export:
     for index in clips:
         exported = _animation(document, buffer, model, index, nodes, library, meshes.morph_nodes)
         if exported is not None:
+            exported.reduction = reductions.get(index)
             result.clips.append(exported)
     if not document["nodes"]:
         raise ModelError(model.source, "has nothing to export (no joints, no meshes)")
