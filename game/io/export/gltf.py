@@ -24,7 +24,7 @@ from game.core.model import Model
 from game.io.export import gltf_animation
 from game.io.export.gltf_buffer import FLOAT, BinaryBuffer, glb_bytes, gltf_bytes, write_atomically
 from game.io.export.gltf_meshes import MeshWriter, column_major
-from game.io.export.gltf_skeleton import joint_nodes, local_matrices, trs
+from game.io.export.gltf_skeleton import joint_nodes, local_matrices, node_names, trs
 
 EXTENSIONS = (".glb", ".gltf")
 GENERATOR = "skelview (skeletal animation viewer) glTF exporter"
@@ -172,7 +172,7 @@ def _joint_entries(document: dict, nodes, model: Model, rest_world: np.ndarray) 
     """A node per exported joint, in their order, with its rest TRS."""
     local = local_matrices(nodes, rest_world[None])[0]
     t, q, s = trs(local)
-    names = model.skeleton.names
+    names = node_names(model.skeleton.names)
     for k, joint in enumerate(nodes.joints):
         entry = {"name": names[joint]}
         if not np.allclose(t[k], 0.0):

@@ -137,7 +137,8 @@ def sample_channels(model: Model, clip_index: int, channels: list[Channel], node
 def hold_to_duration(channels: list[Channel], duration: float) -> None:
     """When every channel ends before ``duration`` (seconds), the first one
     gets a key there repeating its last value (the animation keeps its length)."""
-    if not channels or max(float(c.times[-1]) for c in channels) >= duration or duration <= 0:
+    end = np.float32(duration)                      # compared as written
+    if not channels or duration <= 0 or max(np.float32(c.times[-1]) for c in channels) >= end:
         return
     first = channels[0]
     first.times = np.append(first.times, duration)

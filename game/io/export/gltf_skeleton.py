@@ -76,6 +76,21 @@ def joint_nodes(model: Model, first_node: int = 0) -> JointNodes:
     return JointNodes(joints, node_of, parent, base, chains)
 
 
+def node_names(names: list[str]) -> list[str]:
+    """The names the joints' nodes get: their own, except that an unnamed
+    joint ``j`` is ``joint<j>`` and a name already used gets ``_<j>``
+    appended (readers match nodes by name: each must be one)."""
+    out, seen = [], set(names)
+    used = set()
+    for j, name in enumerate(names):
+        given = name if name else f"joint{j}"
+        if given in used or (not name and given in seen):
+            given = f"{given}_{j}"
+        used.add(given)
+        out.append(given)
+    return out
+
+
 def local_matrices(nodes: JointNodes, world: np.ndarray) -> np.ndarray:
     """(T, N, 4, 4) each exported joint's node matrix from the posed world
     matrices ``world`` (T, J, 4, 4): relative to its visible parent's world,
