@@ -20,6 +20,7 @@ entry per mesh of the model, in the model's order::
      "weights_names": [target],          # the morph targets' names (the index where unnamed)
      "weights": [time][target],          # their weights at each time
      "vertices": [time][vertex][x, y, z],
+     "world_positions": [time][vertex][x, y, z],   # the same as "vertices", under the joints' key
      "normals": [time][vertex][x, y, z],  # unit length (0, 0, 0 where the file has none)
      "faces": [triangle][a, b, c]}        # indices into "vertices"
 
@@ -115,6 +116,7 @@ def export_meshes(model: Model, world: np.ndarray, weights: np.ndarray) -> list[
             "weights_names": [name or str(t) for t, name in enumerate(mesh.morph_names)],
             "weights": own.tolist(),
             "vertices": [p.tolist() for p, _ in posed],
+            "world_positions": [p.tolist() for p, _ in posed],    # the same (the name issue 15 asks for)
             "normals": [n.tolist() for _, n in posed],
             "faces": np.asarray(mesh.faces, np.int64).tolist(),
         })

@@ -193,6 +193,7 @@ def test_export_vertices_of_the_cube_at_one_second(cube_path, gltf):
     order = file_vertex_of(mesh["faces"], gltf)
     positions, normals = gltf.posed(weights)
     assert np.array(mesh["vertices"]).shape == (1, 24, 3)
+    assert mesh["world_positions"] == mesh["vertices"]              # issue 15's name for them
     assert np.allclose(mesh["vertices"][0], positions[order], rtol=0, atol=1e-5)
     assert np.allclose(mesh["normals"][0], normals[order], rtol=0, atol=1e-5)
     base, _ = gltf.posed([0.0, 0.0])
