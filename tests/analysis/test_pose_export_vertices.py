@@ -284,6 +284,7 @@ def test_export_meshes_format():
     assert lift == {"name": "lift", "node": "root", "vertex_count": 1, "weights_names": ["up"],
                     "weights": [[0.0], [0.5], [1.0]],
                     "vertices": [[[0, 0, 0]], [[1, 0.5, 0]], [[2, 1, 0]]],
+                    "world_positions": [[[0, 0, 0]], [[1, 0.5, 0]], [[2, 1, 0]]],
                     "normals": [[[0, 0, 1]]] * 3, "faces": []}
     assert fixed["weights_names"] == [] and fixed["weights"] == [[], [], []]
     assert fixed["vertices"] == [[[0, 0, 5]]] * 3
