@@ -13,7 +13,6 @@ import os
 import subprocess
 import sys
 
-import gltf_tools
 import numpy as np
 import pytest
 
@@ -24,6 +23,7 @@ from game.io.export.gltf import export_gltf
 from game.io.export.gltf_skeleton import node_names
 from game.io.load import load_model
 
+import gltf_tools
 from model_files import model_path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
