@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="write the model as glTF 2.0 (skeleton, skins, meshes, materials, "
                              "every clip or --clip NAME|INDEX|all), then exit")
     parser.add_argument("--reduce", metavar="TOL",
-                        help="with --export: drop the keys interpolation reproduces, keeping every "
+                        help="with --export (or --info: only report): drop the keys interpolation reproduces, keeping every "
                              "world position within TOL (model units, or a percentage of the "
                              "skeleton size: 0.1%%)")
     parser.add_argument("--vertices", action="store_true",
@@ -132,9 +132,9 @@ def run(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     if sum(bool(x) for x in (args.info, args.export_poses, args.screenshot, args.record, args.export)) > 1:
         raise UsageError("use only one of --info, --export-poses, --export, --screenshot and --record")
-    if args.reduce is not None and not args.export:
-        raise UsageError("--reduce is only used with --export, e.g. main.py MODEL --export out.glb "
-                         "--reduce 0.1%")
+    if args.reduce is not None and not (args.export or args.info):
+        raise UsageError("--reduce is only used with --export or --info, e.g. main.py MODEL --export "
+                         "out.glb --reduce 0.1%")
     if args.reduce is not None:
         from game.anim.reduce import parse_tolerance
         try:
@@ -197,6 +197,10 @@ def run(argv: list[str]) -> int:
         return 0
     from game.analysis.info import describe
     sys.stdout.write(describe(model))
+    if args.reduce is not None:
+        from game.io.export.gltf import reduction_lines
+        for line in reduction_lines(model, args.reduce):
+            print(line)
     return 0
 
 

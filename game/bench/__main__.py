@@ -1,4 +1,4 @@
-"""Benchmarks: ``python -m game.bench {load,reopen,update,crowd,render,startup,record} ...``.
+"""Benchmarks: ``python -m game.bench {load,reopen,update,crowd,render,startup,record,reduce} ...``.
 
 Each prints its command and its figures beside the baselines, measured in
 the same run:
@@ -10,6 +10,7 @@ crowd   N characters; --table for N = 1 ... 10000, --json for one object (game/b
 render  frame time of a crowd under this machine's OpenGL, offscreen (game/bench/render.py)
 startup the real window's start, numba's cache empty and warm, vs the old start (game/bench/startup.py)
 record  --record's speed against real time, PNG and MP4, and where a frame's time goes (game/bench/record.py)
+reduce  key reduction against every key and uniform decimation at the same error (game/bench/reduce.py)
 """
 import argparse
 import os
@@ -26,6 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="what", required=True)
     sub.add_parser("reopen", add_help=False)          # its own options: game/bench/reopen.py
     sub.add_parser("record", add_help=False)          # its own options: game/bench/record.py
+    sub.add_parser("reduce", add_help=False)          # its own options: game/bench/reduce.py
     for name, frames in (("load", None), ("update", 50), ("crowd", 50), ("render", 15)):
         command = sub.add_parser(name)
         command.add_argument("file", nargs="?", default=DEFAULT_FILE)
@@ -52,6 +54,9 @@ def main(argv: list[str]) -> int:
     if argv[:1] == ["record"]:                        # its own options: game/bench/record.py
         from game.bench import record
         return record.main(argv[1:])
+    if argv[:1] == ["reduce"]:                        # its own options: game/bench/reduce.py
+        from game.bench import reduce
+        return reduce.main(argv[1:])
     args = build_parser().parse_args(argv)
     command = "python -m game.bench " + " ".join(argv)
     if args.what == "load":

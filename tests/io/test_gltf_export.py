@@ -334,3 +334,30 @@ def test_an_unwritable_folder_is_one_error_and_leaves_nothing(tmp_path):
     with pytest.raises(OutputError, match="cannot write the export"):
         export_gltf(source, os.path.join(folder, "out.glb"))
     assert not any(n.startswith(".export-") for n in os.listdir(folder))
+
+
+@pytest.mark.parametrize("name, tolerance", [("01_01.bvh", "0.1%"), ("animation_with_skeleton.fbx", "1%")])
+def test_a_reduced_export_stays_within_its_tolerance(tmp_path, name, tolerance):
+    """--reduce: fewer keys in the file, it validates, and read back its world
+    joint positions stay within the tolerance of the source's at every
+    original key time and halfway (plus float32 noise)."""
+    from game.anim.reduce import parse_tolerance, skeleton_size
+    source = _load(os.path.join(ASSETS, name))
+    out = str(tmp_path / "reduced.glb")
+    result = export_gltf(source, out, reduce=tolerance)
+    reduction = result.clips[0].reduction
+    limit = parse_tolerance(tolerance, skeleton_size(source, 0))
+    assert reduction.keys_after < reduction.keys_before and reduction.max_error <= limit
+    assert result.clips[0].keys <= reduction.keys_after + 1          # + the key holding to the end
+    assert gltf_tools.validate(out)["errors"] == 0
+    error, size = joint_errors(source, _load(out), 0, check_times(source.clips[0]))
+    assert error <= limit + TOLERANCE * size, (error, limit)
+    line = result.report_lines()[1]
+    assert line.startswith(f"clip '{source.clips[0].name}': {reduction.keys_before} -> {reduction.keys_after} keys")
+
+
+def test_info_reports_the_reduction_without_writing(tmp_path):
+    result = run_main(os.path.join(ASSETS, "animation_with_skeleton.fbx"), "--info", "--reduce", "1%")
+    assert result.returncode == 0, result.stderr
+    last = result.stdout.strip().splitlines()[-1]
+    assert last.startswith("clip 'Armature|ArmatureAction': 126 -> ") and "of the skeleton size" in last

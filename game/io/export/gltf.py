@@ -65,13 +65,24 @@ class Export:
         """The summary, then per reduced clip its keys before and after, the
         ratio and the largest error found, then the warnings."""
         lines = [self.summary()]
-        for clip in self.clips:
-            r = clip.reduction
-            if r is not None:
-                lines.append(f"clip '{clip.name}': reduced {r.keys_before} -> {r.keys_after} keys "
-                             f"({r.keys_after / max(r.keys_before, 1):.1%} kept), max error "
-                             f"{r.max_error:.3g} (tolerance {r.tolerance:.3g}) in {r.seconds:.2f} s")
+        lines += [reduction_line(clip.name, clip.reduction) for clip in self.clips if clip.reduction]
         return lines + [f"warning: {w}" for w in self.warnings]
+
+
+def reduction_line(name: str, r) -> str:
+    """``"clip 'Motion': 88125 -> 20307 keys (23.0% kept, 4.34x fewer), max error 0.0805 at 3.2 s
+    (tolerance 0.0805, 0.1% of the skeleton size 80.5) in 2.30 s"``."""
+    share = f", {100 * r.tolerance / r.skeleton_size:.3g}% of the skeleton size {r.skeleton_size:.3g}" \
+        if r.skeleton_size > 0 else ""
+    return (f"clip '{name}': {r.keys_before} -> {r.keys_after} keys ({r.keys_after / max(r.keys_before, 1):.1%} "
+            f"kept, {r.ratio:.3g}x fewer), max error {r.max_error:.3g} at {r.time_of_max:.3f} s "
+            f"(tolerance {r.tolerance:.3g}{share}) in {r.seconds:.2f} s")
+
+
+def reduction_lines(model: Model, tolerance: str) -> list[str]:
+    """``--info --reduce TOL``: each clip's :func:`reduction_line`, nothing written."""
+    _, reductions = reduced(model, list(range(len(model.clips))), tolerance)
+    return [reduction_line(model.clips[k].name, r) for k, r in sorted(reductions.items())]
 
 
 def check_output(out: str) -> None:
