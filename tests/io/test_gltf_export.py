@@ -361,3 +361,28 @@ def test_info_reports_the_reduction_without_writing(tmp_path):
     assert result.returncode == 0, result.stderr
     last = result.stdout.strip().splitlines()[-1]
     assert last.startswith("clip 'Armature|ArmatureAction': 126 -> ") and "of the skeleton size" in last
+
+
+def test_fbx_helper_chains_fold_into_their_joints(tmp_path):
+    """tests/fbx_fixture.py's FBX with pivots, offsets and pre/post rotations:
+    assimp gives 17 helper nodes; the export has the 3 real joints, their
+    rotation and scale keys where they are (exact), the translation that
+    the animated pivots move sampled and refined; the poses read back (and in
+    three.js) match at the keys, halfway and anywhere between."""
+    import fbx_fixture
+    path = str(tmp_path / "pivot.fbx")
+    fbx_fixture.write_pivot_fbx(path)
+    source, back, out, result = round_trip(path, tmp_path)
+    assert int(source.skeleton.hidden.sum()) == 17 and back.skeleton.names == ["Arm", "Hand", "Tip"]
+    clip = result.clips[0]
+    assert clip.channels == 9 and clip.exact == 7                  # Arm's and Hand's translation sampled
+    assert gltf_tools.validate(out)["errors"] == 0
+    for times in (check_times(source.clips[0]), np.linspace(0.0, source.clips[0].duration, 1001)):
+        error, size = joint_errors(source, back, 0, times)
+        assert error <= TOLERANCE * size, error / size
+    times = [0.0, 0.6, 1.234, 2.5]
+    three = gltf_tools.three_poses(out, times)["clips"][source.clips[0].name]
+    world, _, _ = sample_pose(source, 0, times)
+    for name in ("Arm", "Hand", "Tip"):
+        ours = world[:, source.skeleton.names.index(name), :3, 3]
+        assert np.linalg.norm(ours - np.array(three["joints"][name]), axis=-1).max() <= TOLERANCE * size

@@ -9,9 +9,11 @@ Key times (seconds):
   times of the tracks it depends on: exact at and between keys.  That is
   rotation and scale with at most one track in the chain, and translation
   when every node above an animated or offset translation is static.
-* Otherwise the kind is sampled: at the union of the key times of every
-  track of the chain and halfway between consecutive ones (exact there,
-  a close interpolation in between).
+* Otherwise the kind is sampled: at every key time of the clip and
+  halfway between consecutive ones (exact there), then refined: wherever
+  the channel's interpolation halfway between two of its keys is off the
+  viewer's pose by more than 1e-7 of the skeleton size, that midpoint
+  becomes a key too (:func:`refine`).
 
 Values come from posing the clip (:func:`game.anim.posing.pose_at`) at
 those times and reading each joint's transform relative to its visible
@@ -28,7 +30,7 @@ import numpy as np
 from game.anim import posing
 from game.anim.clip_library import ClipLibrary
 from game.core.model import KINDS, Clip, Model
-from game.io.export.gltf_skeleton import JointNodes, local_matrices, trs
+from game.io.export.gltf_skeleton import JointNodes, continuous, local_matrices, trs
 
 PATHS = {"translation": "translation", "rotation": "rotation", "scale": "scale"}
 
@@ -60,24 +62,49 @@ def _static_translation(model: Model, joint: int) -> bool:
 
 
 def plan_channels(model: Model, clip: Clip, nodes: JointNodes) -> list[Channel]:
-    """The channels of ``clip`` and their key times (see the module doc)."""
+    """The channels of ``clip`` and their key times (see the module doc).
+
+    A track whose keys all hold one value counts as static here (its value
+    still comes through the posing)."""
     keyed = _track_times(clip)
+    varying = _varying_tracks(clip)
+    every = clip_key_times(clip)
     channels = []
     for position, chain in enumerate(nodes.chains):
         tracks = {kind: [n for n in chain if (n, kind) in keyed] for kind in KINDS}
         if not any(tracks.values()):
             continue
-        every = np.unique(np.concatenate([keyed[(n, kind)] for kind in KINDS for n in tracks[kind]]))
+        moving = {kind: [n for n in tracks[kind] if (n, kind) in varying] for kind in KINDS}
         for kind in KINDS:
             if not _depends(kind, chain, tracks):
                 continue
-            if _exact(model, kind, chain, tracks):
-                times = np.concatenate([keyed[(n, kind)] for n in tracks[kind]])
-                channels.append(Channel(position, kind, key_grid(times, clip.duration), True))
+            if _exact(model, kind, chain, tracks, moving):
+                own = [keyed[(n, kind)] for n in moving[kind]] or [keyed[(n, kind)][:1] for n in tracks[kind]] \
+                    or [np.zeros(1)]
+                channels.append(Channel(position, kind, key_grid(np.concatenate(own), clip.duration), True))
             else:
                 channels.append(Channel(position, kind, key_grid(_with_midpoints(every), clip.duration),
                                         False))
     return channels
+
+
+def clip_key_times(clip: Clip) -> np.ndarray:
+    """Every key time of the clip (all tracks, morph weights too), sorted, unique."""
+    parts = [clip.tracks(kind).times for kind in KINDS] + [clip.weights.times]
+    times = np.unique(np.concatenate(parts))
+    return times if len(times) else np.zeros(1)
+
+
+def _varying_tracks(clip: Clip) -> set[tuple[int, str]]:
+    """(joint, kind) of the tracks whose keys do not all hold one value."""
+    out = set()
+    for kind in KINDS:
+        tracks = clip.tracks(kind)
+        for k, joint in enumerate(tracks.joints):
+            values = tracks.values[tracks.offsets[k]:tracks.offsets[k + 1]]
+            if len(values) > 1 and not np.all(values == values[:1]):
+                out.add((int(joint), kind))
+    return out
 
 
 def key_grid(times: np.ndarray, duration: float) -> np.ndarray:
@@ -102,13 +129,16 @@ def _depends(kind: str, chain: list[int], tracks: dict) -> bool:
     return bool(moving) and moving[0] < len(chain) - 1
 
 
-def _exact(model: Model, kind: str, chain: list[int], tracks: dict) -> bool:
+def _exact(model: Model, kind: str, chain: list[int], tracks: dict, moving: dict) -> bool:
+    """Whether interpolating the folded ``kind`` between its own keys is the
+    viewer's pose: one moving rotation (scale) track in the chain, and for
+    translation no moving rotation or scale above an offset (a translation
+    track, or a rest translation that is not zero)."""
     if kind in ("rotation", "scale"):
-        return len(tracks[kind]) <= 1
+        return len(moving[kind]) <= 1
     for i, n in enumerate(chain):                 # translation = sum of prefix-rotated offsets
         if n in tracks["translation"] or not _static_translation(model, n):
-            above = chain[:i]
-            if any(a in tracks["rotation"] or a in tracks["scale"] for a in above):
+            if any(a in moving["rotation"] or a in moving["scale"] for a in chain[:i]):
                 return False
     return True
 
@@ -122,7 +152,8 @@ def _with_midpoints(times: np.ndarray) -> np.ndarray:
 def sample_channels(model: Model, clip_index: int, channels: list[Channel], nodes: JointNodes,
                     library: ClipLibrary | None = None) -> None:
     """Fill each channel's ``values`` (translation (K, 3); rotation (K, 4)
-    x, y, z, w, hemisphere-continuous; scale (K, 3)) from the posed clip."""
+    x, y, z, w, hemisphere-continuous; scale (K, 3)) from the posed clip;
+    sampled channels are then refined (:func:`refine`)."""
     if not channels:
         return
     every = np.unique(np.concatenate([c.times for c in channels]))
@@ -130,8 +161,80 @@ def sample_channels(model: Model, clip_index: int, channels: list[Channel], node
     local = local_matrices(nodes, world)                       # (T, N, 4, 4)
     for channel in channels:
         rows = np.searchsorted(every, channel.times)
-        t, q, s = trs(local[rows, channel.joint])
-        channel.values = {"translation": t, "rotation": q, "scale": s}[channel.kind]
+        channel.values = _component(local[rows, channel.joint], channel.kind)
+    sampled = [c for c in channels if not c.exact]
+    if sampled:
+        points = world[:, nodes.joints, :3, 3].reshape(-1, 3)
+        size = float(np.linalg.norm(np.ptp(points, axis=0))) if len(points) else 0.0
+        refine(model, clip_index, sampled, nodes, library, max(size, 1e-12))
+
+
+def _component(matrices: np.ndarray, kind: str) -> np.ndarray:
+    t, q, s = trs(matrices)
+    return {"translation": t, "rotation": q, "scale": s}[kind]
+
+
+REFINE_TOLERANCE = 1e-7     # of the skeleton size: what a sampled channel may be off between its keys
+REFINE_LEVELS = 12          # bisections at most
+
+
+def refine(model: Model, clip_index: int, channels: list[Channel], nodes: JointNodes,
+           library: ClipLibrary | None, size: float) -> None:
+    """Add keys to sampled ``channels`` where interpolating their keys is not
+    the viewer's pose: each interval's midpoint is posed, and where the
+    channel's own interpolation there is off by more than REFINE_TOLERANCE
+    of the skeleton ``size`` (translation: the distance; rotation: the angle
+    times ``size``; scale: the difference times ``size``), the midpoint
+    becomes a key and its two halves are checked at the next level."""
+    limit = REFINE_TOLERANCE * size
+    pending = {id(c): np.ones(len(c.times) - 1, bool) for c in channels}
+    for _ in range(REFINE_LEVELS):
+        mids = {}
+        for c in channels:
+            m = np.float32((c.times[:-1] + c.times[1:]) / 2.0).astype(np.float64)
+            inside = pending[id(c)] & (m > c.times[:-1]) & (m < c.times[1:])
+            if inside.any():
+                mids[id(c)] = (np.flatnonzero(inside), m[inside])
+        if not mids:
+            return
+        every = np.unique(np.concatenate([m for _, m in mids.values()]))
+        local = local_matrices(nodes, posing.pose_at(model, clip_index, every, library).world)
+        for c in channels:
+            if id(c) not in mids:
+                pending[id(c)] = np.zeros(len(c.times) - 1, bool)
+                continue
+            intervals, m = mids[id(c)]
+            true = _component(local[np.searchsorted(every, m), c.joint], c.kind)
+            error = _midpoint_error(c.kind, c.values[intervals], c.values[intervals + 1], true, size)
+            pending[id(c)] = _insert(c, m[error > limit], true[error > limit])
+
+
+def _midpoint_error(kind: str, a: np.ndarray, b: np.ndarray, true: np.ndarray, size: float) -> np.ndarray:
+    """World-length error of the channel's interpolation halfway from ``a`` to ``b`` against ``true``."""
+    if kind != "rotation":
+        scale = size if kind == "scale" else 1.0
+        return np.linalg.norm((a + b) / 2.0 - true, axis=-1) * scale
+    sign = np.where(np.einsum("ki,ki->k", a, b) < 0, -1.0, 1.0)[:, None]
+    half = a + b * sign
+    half /= np.linalg.norm(half, axis=-1, keepdims=True)          # slerp at u = 1/2
+    dot = np.clip(np.abs(np.einsum("ki,ki->k", half, true)), 0.0, 1.0)
+    return 2.0 * np.arccos(dot) * size
+
+
+def _insert(channel: Channel, times: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Put the keys (``times``, ``values``) into ``channel``; return which of
+    its new intervals touch an inserted key (the next level checks those)."""
+    if len(times) == 0:
+        return np.zeros(len(channel.times) - 1, bool)
+    all_times = np.concatenate([channel.times, times])
+    order = np.argsort(all_times, kind="stable")
+    added = np.zeros(len(all_times), bool)
+    added[len(channel.times):] = True
+    channel.times = all_times[order]
+    merged = np.concatenate([channel.values, values])[order]
+    channel.values = continuous(merged) if channel.kind == "rotation" else merged
+    added = added[order]
+    return added[:-1] | added[1:]
 
 
 def hold_to_duration(channels: list[Channel], duration: float) -> None:
