@@ -216,8 +216,13 @@ def test_the_shipped_fbx_keeps_its_keys_skin_and_material(tmp_path):
     its material's colour."""
     source, back, out, result = round_trip(os.path.join(ASSETS, "animation_with_skeleton.fbx"), tmp_path)
     clip = result.clips[0]
-    keys = sum(len(source.clips[0].tracks(k).times) for k in ("translation", "rotation", "scale"))
-    assert clip.exact == clip.channels == 45 and clip.keys == keys          # 15 joints, 3 kinds
+    keys = 0                                   # a track holding one value becomes one key
+    for kind in ("translation", "rotation", "scale"):
+        tracks = source.clips[0].tracks(kind)
+        for k in range(len(tracks.joints)):
+            values = tracks.values[tracks.offsets[k]:tracks.offsets[k + 1]]
+            keys += len(values) if np.any(values != values[:1]) else 1
+    assert clip.exact == clip.channels == 45 and clip.keys == keys < 126    # 15 joints, 3 kinds
     document = glb_json(out)
     assert len(document["skins"]) == 1 and len(document["skins"][0]["joints"]) == 14
     material = document["materials"][0]["pbrMetallicRoughness"]
