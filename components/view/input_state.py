@@ -58,7 +58,7 @@ class InputState:
     last simulation step, in order (a key pressed and released between two
     steps still appears).  ``dropped``: files dropped on the window, not yet
     opened; ``compare_dropped``: those dropped with Shift held (to compare
-    against).
+    against); ``retarget_dropped``: with Ctrl held (motions to retarget).
 
     Mouse (deltas accumulate since the last step; x to the right, y up):
     ``look_dx/dy`` while the right button is held (``look_active``);
@@ -84,6 +84,7 @@ class InputState:
     look_active: bool = False
     dropped: list[str] = field(default_factory=list)   # files dropped on the window
     compare_dropped: list[str] = field(default_factory=list)   # ... with Shift held: B to compare
+    retarget_dropped: list[str] = field(default_factory=list)  # ... with Ctrl held: a motion to retarget
     orbit_dx: float = 0.0
     orbit_dy: float = 0.0
     orbit_active: bool = False

@@ -191,6 +191,25 @@ def match_joints(model_a: Model, model_b: Model) -> Matching:
                     _shallowest(model_a, joints_a))
 
 
+def matching_from_pairs(model_a: Model, model_b: Model, pairs: dict[str, str]) -> Matching:
+    """A :class:`Matching` from given pairs (A joint name -> B joint name, e.g.
+    a retarget's bone map) instead of names: in A's skeleton order; the
+    visible joints of either side left out are reported as unmatched."""
+    index_a = {n: j for j, n in enumerate(model_a.skeleton.names)}
+    index_b = {n: j for j, n in enumerate(model_b.skeleton.names)}
+    found = sorted((index_a[a], index_b[b]) for a, b in pairs.items() if a in index_a and b in index_b)
+    joints_a = np.array([a for a, _ in found], np.int64)
+    joints_b = np.array([b for _, b in found], np.int64)
+    used_a, used_b = set(joints_a.tolist()), set(joints_b.tolist())
+    names_a, names_b = model_a.skeleton.names, model_b.skeleton.names
+    return Matching(joints_a, joints_b, [names_a[j] for j in joints_a], [names_b[j] for j in joints_b],
+                    [Unmatched(int(j), names_a[j], "not in the bone map")
+                     for j in model_a.skeleton.visible_indices() if int(j) not in used_a],
+                    [Unmatched(int(j), names_b[j], "not in the bone map")
+                     for j in model_b.skeleton.visible_indices() if int(j) not in used_b],
+                    _shallowest(model_a, joints_a))
+
+
 def _named(model: Model) -> tuple[dict[str, int], list[Unmatched]]:
     """Normalised name -> the first visible joint with it (skeleton order),
     and the later visible joints that share a name with an earlier one."""

@@ -99,6 +99,17 @@ def build_parser() -> argparse.ArgumentParser:
                         help="with --compare: align B onto the model at each time first: none "
                              "(default), root (translate B's root joint onto the model's) or rigid "
                              "(best rotation and translation of all matched joints)")
+    parser.add_argument("--retarget", metavar="MOTION",
+                        help="put the clip of MOTION (BVH, FBX, glTF, ...) onto the model as one more "
+                             "clip, the one shown (joints mapped automatically, or --bone-map)")
+    parser.add_argument("--retarget-clip", metavar="NAME|INDEX",
+                        help="with --retarget: the motion's clip (default: its first)")
+    parser.add_argument("--bone-map", metavar="MAP.json",
+                        help="with --retarget: the joints to map, {\"model joint\": \"motion joint\"} "
+                             "(default: automatic, by names, common rigs' names and topology)")
+    parser.add_argument("--save-bone-map", metavar="OUT.json",
+                        help="with --retarget: write the bone map used as JSON (to edit and give back "
+                             "with --bone-map)")
     parser.add_argument("--beside", action="store_true",
                         help="with --compare: show B beside the model instead of over it (Ctrl+O)")
     parser.add_argument("--clip-b", metavar="NAME|INDEX",
@@ -144,6 +155,7 @@ def run(argv: list[str]) -> int:
     if args.export and (args.compare or args.second):
         raise UsageError("--export writes one model: leave out the second one")
     check_record_args(args)
+    check_retarget_args(args)
     compare_times = check_compare_args(args)
     if args.export_poses:
         times = parse_times(args.times)
@@ -172,10 +184,10 @@ def run(argv: list[str]) -> int:
                               args.crowd, select=args.select, inspector=args.inspector,
                               **_view_options(args))
         return 0
-    if not (args.info or args.export_poses or args.json or args.export):
+    if not (args.info or args.export_poses or args.json or args.export or args.save_bone_map):
         from game.io.load import check_readable
         check_readable(args.model)
-        for other in (args.compare, args.second):
+        for other in (args.compare, args.second, args.retarget, args.bone_map):
             if other:
                 check_readable(other)
         return _run_window(args.model, args.clip, args.crowd, args.crossfade, args.select,
@@ -186,7 +198,23 @@ def run(argv: list[str]) -> int:
         check_output(args.export)                      # before the load: a bad name fails at once
     model = load_model(args.model)
     model.source = args.model
-    clip = model.find_clip(args.clip) if not (args.export and str(args.clip).lower() == "all") else -1
+    retargeted = None
+    if args.retarget:
+        from game.app import retargeting
+        retargeted = retargeting.retarget(model, args.retarget, args.bone_map, args.retarget_clip)
+        model = retargeted.model
+        if args.save_bone_map:
+            from game.analysis.bone_map import save_map
+            save_map(retargeted.bone_map, args.save_bone_map)
+            print(f"wrote the bone map to {args.save_bone_map} ({len(retargeted.bone_map.pairs)} joints)")
+    if args.export and str(args.clip).lower() == "all":
+        clip = -1
+    elif retargeted is not None and args.clip is None:
+        clip = retargeted.clip
+    else:
+        clip = model.find_clip(args.clip)
+    if not (args.info or args.export_poses or args.json or args.export):
+        return 0                                        # --save-bone-map alone
     if args.json:
         return run_compare(model, clip, args, compare_times)
     if args.export:
@@ -197,6 +225,8 @@ def run(argv: list[str]) -> int:
         return 0
     from game.analysis.info import describe
     sys.stdout.write(describe(model))
+    if retargeted is not None:
+        print("\n".join(retargeted.lines()))
     if args.reduce is not None:
         from game.io.export.gltf import reduction_lines
         for line in reduction_lines(model, args.reduce):
@@ -204,10 +234,26 @@ def run(argv: list[str]) -> int:
     return 0
 
 
+def check_retarget_args(args) -> None:
+    """Check the --retarget options together.  Raises UsageError."""
+    if args.retarget:
+        if args.compare and args.json:
+            raise UsageError("--retarget with --compare --json: compare the exported file instead")
+        return
+    for given, name in ((args.retarget_clip, "--retarget-clip"), (args.bone_map, "--bone-map"),
+                        (args.save_bone_map, "--save-bone-map")):
+        if given is not None:
+            raise UsageError(f"{name} is only used with --retarget, e.g. main.py CHARACTER --retarget "
+                             f"motion.bvh {name} ...")
+
+
 def _view_options(args) -> dict:
     """What the Viewer shows from the start beyond the selection: ghosts,
     curve view, the comparison (``--compare B``, or B known: ``main.py A B``)."""
     options = {"ghosts": args.ghosts, "curves": args.curves}
+    if args.retarget:
+        from game.app.retargeting import Request
+        options["retarget"] = Request(args.retarget, args.retarget_clip, args.bone_map)
     if args.compare or args.second:
         options.update(compare=args.compare, second=args.second, align=args.align or "none",
                        clip_b=args.clip_b, beside=args.beside)

@@ -56,6 +56,7 @@ class CompareSession:
         self.entity = None                    # B's character entity while shown
         self._future = None
         self.error: ModelError | None = None  # the last failure (a load of B, no joint matched)
+        self.pairs: dict | None = None        # a retarget's bone map: B = its motion, matched so
 
     @property
     def comparing(self) -> Comparing | None:
@@ -102,6 +103,17 @@ class CompareSession:
         self.wanted = False
         self._despawn()
         self.viewer.ui.set_comparing(None)
+
+    def offer_retarget(self, retargeted) -> None:
+        """A motion was retargeted onto A (game.app.retargeting.Retargeted):
+        unless another B was given, ``compare.toggle`` shows that motion
+        beside A, joints matched by the bone map, playing its source clip."""
+        if self.path is not None and self.pairs is None:
+            return
+        self.path, self.pairs = retargeted.motion.source, dict(retargeted.bone_map.pairs)
+        self.clip_key = retargeted.source_clip
+        self.mode = "beside"
+        self.prepared = None
 
     # --- the viewer's calls
     def poll(self) -> None:
@@ -179,7 +191,8 @@ class CompareSession:
             return                                   # A is not shown yet: attach() will
         self._despawn()
         prepared = self.prepared
-        comparing = Comparing(prepared.model, prepared.bounds, self.clip_key, self.align, self.mode)
+        comparing = Comparing(prepared.model, prepared.bounds, self.clip_key, self.align, self.mode,
+                              pairs=self.pairs)
         model = viewer.model
         if self._measured(lambda: comparing.rebuild(model, playback_clip(model, playback.clip)),
                           comparing) is None:

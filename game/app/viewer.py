@@ -49,7 +49,8 @@ CROWD_ADD_KEYS = frozenset(bindings.keys_for("app.crowd_add"))
 CROWD_REMOVE_KEYS = frozenset(bindings.keys_for("app.crowd_remove"))
 RECORD_KEYS = frozenset(bindings.keys_for("app.record"))
 EXPORT_KEYS = frozenset(bindings.keys_for("app.export"))
-DISMISS_KEYS = frozenset(bindings.keys_for("app.dismiss"))     # read by tick: the error goes
+DISMISS_KEYS = frozenset(bindings.keys_for("app.dismiss"))
+RETARGET_KEYS = frozenset(bindings.keys_for("retarget.second"))     # read by tick: the error goes
 
 
 @dataclass
@@ -62,6 +63,8 @@ class Prepared:
     bounds: tuple
     ui: ModelUi
     frame_yaw: float        # radians: the start view's yaw (the skeleton's front, a little round)
+    retargeted: object = None       # game.app.retargeting.Retargeted when a motion was put on it
+    retarget_error: ModelError | None = None    # ... or why it could not be (the character shows anyway)
 
 
 # how the compiled kernels come (Viewer's ``kernels``): always (compiled on
@@ -79,23 +82,37 @@ def window_kernels(env=None) -> str:
     return value
 
 
-def prepare(path: str, clip_key=None, wait_kernels: bool = False) -> Prepared:
+def prepare(path: str, clip_key=None, wait_kernels: bool = False, retarget=None) -> Prepared:
     """Load, pack the clips, measure the bounds and the start view's yaw
     from one sampling of the clip (thread-safe: no esper); ``wait_kernels``:
     first make the compiled kernels ready (compiling them when numba's cache
-    is empty: tens of seconds)."""
+    is empty: tens of seconds); ``retarget`` (a game.app.retargeting.Request):
+    put that motion on the model as one more clip, the one shown unless
+    ``clip_key`` names another (when it fails, the model comes without it
+    and ``retarget_error`` says why)."""
     from game.analysis.framing import sample_positions, skeleton_bounds
     from game.io.load import load_model
     if wait_kernels:
         warm.load()
     model = load_model(path)
+    retargeted = problem = None
+    if retarget is not None:
+        from game.app import retargeting
+        model.source = path
+        try:
+            retargeted = retargeting.retarget(model, retarget.motion, retarget.bone_map, retarget.motion_clip)
+            model = retargeted.model
+        except ModelError as exc:
+            problem = exc.with_traceback(None)
     clip = model.find_clip(clip_key, source=path)
+    if retargeted is not None and clip_key is None:
+        clip = retargeted.clip
     library = ClipLibrary.for_model(model)
     clip = clip if clip >= 0 else library.clip_count
     positions = sample_positions(model, library, clip)        # evenly over the clip, from 0 s
     ui = ModelUi(model, library)
     return Prepared(model, library, clip, skeleton_bounds(model, library, clip, positions), ui,
-                    _start_yaw(model, ui, positions[0]))
+                    _start_yaw(model, ui, positions[0]), retargeted, problem)
 
 
 def _start_yaw(model: Model, ui: ModelUi, positions: np.ndarray) -> float:
@@ -133,7 +150,7 @@ class Viewer:
                  crossfade: float = CROSSFADE_SECONDS, select: str | None = None,
                  kernels: str = "compiled", inspector: bool = False, ghosts: bool = False,
                  curves: bool = False, compare: str | None = None, second: str | None = None,
-                 align: str = "none", clip_b=None, beside: bool = False):
+                 align: str = "none", clip_b=None, beside: bool = False, retarget=None):
         """``select``: a joint name to select (with inspector and trail) once loaded;
         ``inspector``: show the inspector panel once loaded (the selected
         joint's, or a model without joints' morph weights); ``ghosts``: the
@@ -142,7 +159,9 @@ class Viewer:
         A (shown once A is), or ``second``: B known but shown on the
         ``compare.toggle`` key; ``align``, ``clip_b`` (a clip name or
         index of B) and ``beside`` (B beside A, not over it) as for
-        ``--compare`` (game/app/compare_session.py).
+        ``--compare`` (game/app/compare_session.py); ``retarget`` (a
+        game.app.retargeting.Request): that motion put on the model, shown
+        (F5 keeps it; a file dropped with Ctrl held replaces it).
         ``kernels`` (KERNEL_MODES): "compiled" the characters always run the
         compiled kernels; "background" the numpy twins until the kernels,
         compiled in a child process from the first model shown on, are
@@ -153,6 +172,8 @@ class Viewer:
         self._trace = startup_trace.StartupTrace() if startup_trace.enabled() else None
         self.path = path
         self._select = select
+        self.retarget = retarget
+        self._prepared = None                # the Prepared shown (its bounds, its retarget)
         self.jobs = Jobs()                   # the record and export keys' background processes
         self.viewport = (1280, 720)          # the window's size (set_viewport): the recordings' size
         self._inspector = inspector
@@ -187,6 +208,7 @@ class Viewer:
         self.error = None
         self.on_error = None     # called with each error line as it is shown (the window: stderr)
         self.on_report = None    # called with the comparison's matching line (the window: stdout)
+        self.second = second                 # main.py A B: B, to compare with or retarget
         self.compare = CompareSession(self, prepare, compare or second, shown=compare is not None,
                                       align=align, clip_key=clip_b,
                                       mode="beside" if beside else "over", synchronous=synchronous)
@@ -195,7 +217,7 @@ class Viewer:
         self._keep_state = False             # the load under way is F5's: keep the working state
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
         if synchronous:
-            self._install(prepare(path, clip_key, kernels == "wait"))      # B too (compare)
+            self._install(prepare(path, clip_key, kernels == "wait", retarget))      # B too (compare)
         else:
             self.open(path, clip_key)
 
@@ -206,7 +228,10 @@ class Viewer:
             self._future.cancel()
         self._loading_path = path
         self.status = f"loading {os.path.basename(path)} ..."
-        self._future = self._pool.submit(prepare, path, clip_key, self.kernels == "wait")
+        if self.retarget is not None:
+            self.status = (f"loading {os.path.basename(path)} and retargeting "
+                           f"{os.path.basename(self.retarget.motion)} onto it ...")
+        self._future = self._pool.submit(prepare, path, clip_key, self.kernels == "wait", self.retarget)
         self._keep_state = False
 
     def reload(self) -> None:
@@ -259,6 +284,7 @@ class Viewer:
         if kept is not None:
             kept.restore(self, [self.character] + self.crowd)
         self.status = ""
+        self._retarget_shown(prepared)
         if self.kernels == "background":     # from the first model shown on (no-op after)
             warm.start_background()
         if self._select:                     # --select: for the model it was given with
@@ -271,6 +297,35 @@ class Viewer:
             self.ui.curve_view.shown = True
             self._curves = False
         self.compare.attach()
+
+    def retarget_motion(self, path: str | None) -> None:
+        """Put the motion ``path`` (None: the second file of the command line)
+        onto the model shown: it loads again with the retargeted clip, in the
+        background (the model keeps playing meanwhile)."""
+        from game.app.retargeting import Request
+        path = path or (self.retarget.motion if self.retarget else None) or self.second
+        if path is None:
+            self.status = ("nothing to retarget: give main.py CHARACTER MOTION, --retarget MOTION, "
+                           "or drop a motion file with Ctrl held")
+            return
+        self.retarget = Request(path)
+        self.open(self.path)
+
+    def _retarget_shown(self, prepared: Prepared) -> None:
+        """The retarget's outcome: its error line (the character shows
+        without it), or its mapping offered to the comparison (the source
+        beside the character on ``compare.toggle``) and reported."""
+        if prepared.retarget_error is not None:
+            self.error = prepared.retarget_error
+            self.show_error(f"{prepared.retarget_error} (not retargeted)")
+            return
+        done = prepared.retargeted
+        if done is None:
+            return
+        self.compare.offer_retarget(done)
+        if self.on_report is not None:
+            for line in done.lines():
+                self.on_report(line)
 
     def resize_crowd(self, count: int) -> None:
         """Have ``count`` characters of the model on a square grid, each with
@@ -329,6 +384,7 @@ class Viewer:
             command += ["--compare", self.compare.path, "--align", comparing.align]
             command += ["--clip-b", str(comparing.clip_b)] if comparing.clip_b >= 0 else []
             command += ["--beside"] * (comparing.mode == "beside")
+        command += self._retarget_arguments()
         return self._start_job("recording", command, out, "recorded {out}")
 
     def export_model(self) -> str | None:
@@ -340,7 +396,17 @@ class Viewer:
             return None
         from game.app import record_paths
         out = record_paths.output_next_to(self.path, ext=".glb")
-        return self._start_job("export", record_paths.export_command(self.path, out), out, "{stdout}")
+        command = record_paths.export_command(self.path, out) + self._retarget_arguments()
+        return self._start_job("export", command, out, "{stdout}")
+
+    def _retarget_arguments(self) -> list[str]:
+        """The command-line options of the retarget shown (none without one)."""
+        request = self.retarget
+        if request is None or self._prepared is None or self._prepared.retargeted is None:
+            return []
+        out = ["--retarget", request.motion]
+        out += ["--retarget-clip", str(request.motion_clip)] if request.motion_clip is not None else []
+        return out + (["--bone-map", request.bone_map] if request.bone_map else [])
 
     def _start_job(self, kind: str, command: list[str], out: str, done: str) -> str | None:
         try:
@@ -417,6 +483,12 @@ class Viewer:
             path = self.input.compare_dropped[-1]
             self.input.compare_dropped.clear()
             self.compare.open(path)
+        if self.input.retarget_dropped:
+            path = self.input.retarget_dropped[-1]
+            self.input.retarget_dropped.clear()
+            self.retarget_motion(path)
+        if self._take_keys(RETARGET_KEYS):
+            self.retarget_motion(None)
         self.compare.poll()
         if self._take_keys(RELOAD_KEYS):
             self.reload()

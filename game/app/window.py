@@ -293,22 +293,26 @@ class ViewerWindow:
 
     @_guarded
     def on_file_drop(self, x, y, paths):
-        """A drop opens the file; with Shift held (``compare.open``) it is B of the comparison."""
+        """A drop opens the file; with Shift held (``compare.open``) it is B of
+        the comparison, with Ctrl held (``retarget.open``) a motion to retarget."""
         state = self.viewer.input
-        if self._shift_held():
+        shift, ctrl = self._modifiers_held()
+        if shift:
             state.compare_dropped.extend(paths)
+        elif ctrl:
+            state.retarget_dropped.extend(paths)
         else:
             state.dropped.extend(paths)
 
-    def _shift_held(self) -> bool:
-        """Shift is down now: as the window's key events say or, on X11 (where
-        the drag source has the keyboard during a drop), as the pointer's
-        modifier mask says."""
-        if "SHIFT" in self.viewer.input.held:
-            return True
+    def _modifiers_held(self) -> tuple[bool, bool]:
+        """(Shift, Ctrl) down now: as the window's key events say or, on X11
+        (where the drag source has the keyboard during a drop), as the
+        pointer's modifier mask says."""
+        held = self.viewer.input.held
+        shift, ctrl = "SHIFT" in held, any(k.startswith("CTRL") for k in held)
         display, window = getattr(self, "_x_display", None), getattr(self, "_window", None)
-        if display is None or window is None:
-            return False
+        if shift or ctrl or display is None or window is None:
+            return shift, ctrl
         from ctypes import byref, c_int, c_uint, c_ulong
 
         from pyglet.libs.x11 import xlib
@@ -316,7 +320,9 @@ class ViewerWindow:
         numbers = [c_int() for _ in range(4)]
         found = xlib.XQueryPointer(display, window, byref(root), byref(child),
                                    *(byref(n) for n in numbers), byref(mask))
-        return bool(found) and bool(mask.value & xlib.ShiftMask)
+        if not found:
+            return False, False
+        return bool(mask.value & xlib.ShiftMask), bool(mask.value & xlib.ControlMask)
 
     @_guarded
     def on_deactivate(self):

@@ -1,4 +1,4 @@
-"""Benchmarks: ``python -m game.bench {load,reopen,update,crowd,render,startup,record,reduce} ...``.
+"""Benchmarks: ``python -m game.bench {load,reopen,update,crowd,render,startup,record,reduce,retarget} ...``.
 
 Each prints its command and its figures beside the baselines, measured in
 the same run:
@@ -11,6 +11,7 @@ render  frame time of a crowd under this machine's OpenGL, offscreen (game/bench
 startup the real window's start, numba's cache empty and warm, vs the old start (game/bench/startup.py)
 record  --record's speed against real time, PNG and MP4, and where a frame's time goes (game/bench/record.py)
 reduce  key reduction against every key and uniform decimation at the same error (game/bench/reduce.py)
+retarget  01_01.bvh onto BCN_Epileptic.X and a rig unlike it: time, direction and round-trip errors, foot skate (game/bench/retarget.py)
 """
 import argparse
 import os
@@ -28,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("reopen", add_help=False)          # its own options: game/bench/reopen.py
     sub.add_parser("record", add_help=False)          # its own options: game/bench/record.py
     sub.add_parser("reduce", add_help=False)          # its own options: game/bench/reduce.py
+    sub.add_parser("retarget", add_help=False)        # its own options: game/bench/retarget.py
     for name, frames in (("load", None), ("update", 50), ("crowd", 50), ("render", 15)):
         command = sub.add_parser(name)
         command.add_argument("file", nargs="?", default=DEFAULT_FILE)
@@ -57,6 +59,9 @@ def main(argv: list[str]) -> int:
     if argv[:1] == ["reduce"]:                        # its own options: game/bench/reduce.py
         from game.bench import reduce
         return reduce.main(argv[1:])
+    if argv[:1] == ["retarget"]:                      # its own options: game/bench/retarget.py
+        from game.bench import retarget
+        return retarget.main(argv[1:])
     args = build_parser().parse_args(argv)
     command = "python -m game.bench " + " ".join(argv)
     if args.what == "load":

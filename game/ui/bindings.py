@@ -83,6 +83,7 @@ def _mouse(button: str, gesture: str, place: str = "") -> _Control:
 
 _DROP = _Control("drop")
 _SHIFT_DROP = _Control("drop", "SHIFT")       # a file dropped with Shift held
+_CTRL_DROP = _Control("drop", "CTRL")         # ... with Ctrl held
 
 # the crossfade lengths as the help writes them: "0 (cut), 0.1, 0.25, 0.5, 1"
 _CROSSFADES = ", ".join(f"{seconds:g}" + (" (cut)" if seconds == 0 else "") for seconds in crossfade.CYCLE)
@@ -224,9 +225,16 @@ _ROWS = (
     ("file", "", "compare with it: B beside / over this model (A)",
      "compare with it (A/B): the dropped file B plays beside or over the model shown (A) at its "
      "time, its joints matched by name (see `--compare`)", (("compare.open", _SHIFT_DROP),)),
+    ("file", "", "retarget it: its motion on this character",
+     "retarget it: the dropped motion's clip put onto the character shown as one more clip, its joints "
+     "mapped automatically (see `--retarget`)", (("retarget.open", _CTRL_DROP),)),
+    ("file", "", "retarget the second file (or --retarget's) onto it",
+     "retarget the second file of the command line (`main.py CHARACTER MOTION`), or `--retarget`'s "
+     "again, onto the character", (("retarget.second", "CTRL+T"),)),
     ("file", "", "A/B comparison: show / hide B",
      "show / hide the comparison with B (the second file on the command line, `--compare B`, "
-     "or the last one dropped with Shift)", (("compare.toggle", "CTRL+B"),)),
+     "the last one dropped with Shift, or after a retarget its motion, beside)",
+     (("compare.toggle", "CTRL+B"),)),
     ("file", "", "comparison: B over / beside A; align none, root, rigid",
      "comparison: B over A or beside it / the alignment of B onto A before measuring: none, "
      "root (translation of the root joint), rigid (best rotation and translation)",
@@ -326,7 +334,7 @@ def key_label(name: str) -> str:
 
 def _control_label(item: Binding) -> str:
     if item.device == "drop":
-        return f"{key_label(item.keys[0])}+drop a file" if item.keys else "drop a file"
+        return f"{key_label(item.keys[0]).title()}+drop a file" if item.keys else "drop a file"
     if item.device == "mouse":
         button = BUTTON_LABELS[item.keys[0]]
         return button if item.gesture == "turn" else f"{button} {item.gesture}"   # the place: in the text

@@ -121,12 +121,13 @@ class Comparing:
     """
 
     def __init__(self, model_b: Model, bounds_b, clip_key=None, align: str = "none",
-                 mode: str = "over"):
+                 mode: str = "over", pairs: dict | None = None):
         if align not in compare.ALIGNS:
             raise ValueError(f"align must be one of {', '.join(compare.ALIGNS)}, not {align!r}")
         if mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
         self.model_b, self.bounds_b, self.clip_key = model_b, bounds_b, clip_key
+        self.pairs = pairs          # A joint name -> B joint name (a retarget's bone map); None: by name
         self.align, self.mode = align, mode
         self.model_a: Model | None = None
         self.clip_a = self.clip_b = -1
@@ -145,7 +146,8 @@ class Comparing:
         self.model_a, self.clip_a = model_a, clip_a
         self.clip_b = clip_for_b(model_a, clip_a, self.model_b, self.clip_key)
         self.report = self.comparison = None
-        matching = compare.match_joints(model_a, self.model_b)
+        matching = compare.match_joints(model_a, self.model_b) if self.pairs is None else \
+            compare.matching_from_pairs(model_a, self.model_b, self.pairs)
         self.comparison = compare.Comparison(model_a, clip_a, self.model_b, self.clip_b, self.align,
                                              matching)
         self.report = compare.compare(model_a, clip_a, self.model_b, self.clip_b,

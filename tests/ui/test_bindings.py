@@ -54,7 +54,7 @@ ADDED_KEYS = {"overlay.profile": ("F3",), "app.dismiss": ("BACKSPACE",),
               "ghosts.step_up": ("CTRL+BRACKETRIGHT",), "ghosts.unit": ("CTRL+F",),
               "ui.curves": ("CTRL+E",), "curves.mode": ("CTRL+D",), "curves.pin": ("CTRL+P",),
               "app.record": ("CTRL+S",), "compare.toggle": ("CTRL+B",), "compare.mode": ("CTRL+O",),
-              "compare.align": ("CTRL+A",), "app.export": ("CTRL+X",)}
+              "compare.align": ("CTRL+A",), "app.export": ("CTRL+X",), "retarget.second": ("CTRL+T",)}
 ORIGINAL_MOUSE = {      # action -> (button, gesture, place)
     "camera.look": ("RIGHT", "drag", ""), "camera.orbit": ("LEFT", "drag", ""),
     "camera.pan": ("MIDDLE", "drag", ""), "camera.zoom": ("WHEEL", "turn", ""),
@@ -73,7 +73,8 @@ def test_the_keys_are_the_ones_the_viewer_always_had():
     assert {b.action: b.keys for b in KEYS} == {**ORIGINAL_KEYS, **ADDED_KEYS}
     assert {b.action: (b.keys[0], b.gesture, b.place) for b in MOUSE} == {**ORIGINAL_MOUSE, **ADDED_MOUSE}
     assert [(b.action, b.keys) for b in BINDINGS if b.device == "drop"] == [
-        ("app.open", ()), ("compare.open", ("SHIFT",))]         # (issue 14) dropped with Shift: B
+        ("app.open", ()), ("compare.open", ("SHIFT",)),         # (issue 14) dropped with Shift: B
+        ("retarget.open", ("CTRL",))]                           # (issue 16) with Ctrl: a motion
 
 
 def test_every_binding_is_well_formed():
@@ -87,7 +88,7 @@ def test_every_binding_is_well_formed():
         if b.device == "mouse":
             assert len(b.keys) == 1
         else:                          # a drop's key is the modifier held while dropping
-            assert set(b.keys) <= {"SHIFT"} if b.device == "drop" else b.keys
+            assert set(b.keys) <= {"SHIFT", "CTRL"} if b.device == "drop" else b.keys
     for row in {b.row for b in BINDINGS}:
         members = [b for b in BINDINGS if b.row == row]
         assert len({(b.section, b.when, b.help, b.doc, b.device, b.place) for b in members}) == 1, members
@@ -271,6 +272,8 @@ def _setup(viewer, action):
         viewer.show_error("an error to dismiss")
     if action in ("app.record", "app.export"):    # no real job here (tests/app/test_viewer.py)
         viewer.jobs.runner = _FinishedProcess
+    if action == "retarget.second":                # the motion: the shipped BVH
+        viewer.second = str(ROOT / "assets" / "models" / "01_01.bvh")
     if action.startswith("compare."):              # B: the same file (its own model)
         viewer.compare.path = model_path(MAN)
         if action != "compare.toggle":
@@ -311,7 +314,7 @@ def test_every_key_binding_has_an_effect(action):
             if action == "camera.fast":
                 viewer.input.press(bindings.key_for("fly.forward"))
             viewer.input.press(key)
-            if action.startswith(("app.", "compare.")):
+            if action.startswith(("app.", "compare.", "retarget.")):
                 viewer.tick(1 / 60)            # the viewer's own keys are read per frame
             else:
                 viewer.step_once(1 / 60)
