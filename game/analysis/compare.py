@@ -191,6 +191,13 @@ def match_joints(model_a: Model, model_b: Model) -> Matching:
                     _shallowest(model_a, joints_a))
 
 
+def rest_size(model: Model) -> float:
+    """Diagonal of the box around the visible joints in the rest pose (model units)."""
+    library = ClipLibrary.for_model(model)
+    world = posing.pose_at(model, library.clip_count, [0.0], library).world[0]
+    return box_diagonal(world[model.skeleton.visible_indices(), :3, 3])
+
+
 def matching_from_pairs(model_a: Model, model_b: Model, pairs: dict[str, str]) -> Matching:
     """A :class:`Matching` from given pairs (A joint name -> B joint name, e.g.
     a retarget's bone map) instead of names: in A's skeleton order; the
@@ -364,7 +371,10 @@ class Comparison:
     """
 
     def __init__(self, model_a: Model, clip_a: int, model_b: Model, clip_b: int,
-                 align: str = "none", matching: Matching | None = None):
+                 align: str = "none", matching: Matching | None = None, scale_b: float = 1.0):
+        """``scale_b``: B's positions are multiplied by it (about the world
+        origin) before aligning and measuring (a retarget's source shown at
+        the character's size; 1: as posed)."""
         if align not in ALIGNS:
             raise ValueError(f"align must be one of {', '.join(ALIGNS)}, not {align!r}")
         self.model_a, self.model_b = model_a, model_b
@@ -376,6 +386,7 @@ class Comparison:
         self.span = common_span(model_a, clip_a, model_b, clip_b)
         self._posers = (_Poser(model_a, clip_a), _Poser(model_b, clip_b))
         self._visible_a = model_a.skeleton.visible_indices()
+        self.scale_b = float(scale_b)
 
     def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(pa, pb, visible_a) at ``times`` (seconds, clamped to [0, span]):
@@ -384,7 +395,7 @@ class Comparison:
         seconds = np.clip(np.atleast_1d(np.asarray(times, np.float64)), 0.0, self.span)
         all_a = self._posers[0].positions(seconds)
         pa = all_a[:, self.matching.joints_a]
-        pb = self._posers[1].positions(seconds)[:, self.matching.joints_b]
+        pb = self._posers[1].positions(seconds)[:, self.matching.joints_b] * self.scale_b
         if self.align == "root":
             pb = align_root(pa, pb, self.matching.root)
         elif self.align == "rigid":
@@ -489,13 +500,13 @@ class Report:
 
 
 def compare(model_a: Model, clip_a: int, model_b: Model, clip_b: int, times=None,
-            align: str = "none", matching: Matching | None = None) -> Report:
+            align: str = "none", matching: Matching | None = None, scale_b: float = 1.0) -> Report:
     """The :class:`Report` of B against A at ``times`` (seconds, clamped to
     the common span; None: :func:`comparison_times`' default, every frame
     of A).  Raises as :class:`Comparison` does."""
     if times is None:
         times = comparison_times(model_a, clip_a, model_b, clip_b)
-    comparison = Comparison(model_a, clip_a, model_b, clip_b, align, matching)
+    comparison = Comparison(model_a, clip_a, model_b, clip_b, align, matching, scale_b)
     seconds = np.clip(np.atleast_1d(np.asarray(times, np.float64)), 0.0, comparison.span)
     if len(seconds) == 0:
         raise ValueError("no times to compare at")

@@ -108,11 +108,14 @@ class CompareSession:
         """A motion was retargeted onto A (game.app.retargeting.Retargeted):
         unless another B was given, ``compare.toggle`` shows that motion
         beside A, joints matched by the bone map, playing its source clip."""
-        if self.path is not None and self.pairs is None:
-            return
-        self.path, self.pairs = retargeted.motion.source, dict(retargeted.bone_map.pairs)
+        motion = retargeted.motion.source
+        if self.path is not None and self.pairs is None and self.path != motion:
+            return                                      # another B was given: it stays
+        fresh = self.path != motion or self.pairs is None
+        self.path, self.pairs = motion, dict(retargeted.bone_map.pairs)
         self.clip_key = retargeted.source_clip
-        self.mode = "beside"
+        if fresh and not self.wanted:
+            self.mode = "beside"
         self.prepared = None
 
     # --- the viewer's calls
@@ -230,7 +233,8 @@ class CompareSession:
         placement = comparing.placement((low, high), camera_math.right_of_yaw(viewer.camera.frame_yaw))
         slot = comparing.slot_b
         slot.group.placement[slot.row] = placement
-        b_low, b_high = (np.asarray(v, np.float64) + placement[:3, 3] for v in comparing.bounds_b)
+        b_low, b_high = (np.asarray(v, np.float64) * comparing.scale + placement[:3, 3]
+                         for v in comparing.bounds_b)
         camera_math.frame_bounds(viewer.camera, np.minimum(low, b_low), np.maximum(high, b_high),
                                  viewer.camera_system.aspect)
 

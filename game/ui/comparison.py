@@ -134,6 +134,7 @@ class Comparing:
         self.report: compare.Report | None = None
         self.comparison: compare.Comparison | None = None
         self.slot_b = None
+        self.scale = 1.0                         # B's size relative to its file's (see _scale)
         self._now = (None, None)                 # (seconds, (J_a,) errors)
         self._strip = (None, None)               # (layout key, columns)
         self.measures = 0                        # rebuilds so far (the strip's cache key)
@@ -148,14 +149,24 @@ class Comparing:
         self.report = self.comparison = None
         matching = compare.match_joints(model_a, self.model_b) if self.pairs is None else \
             compare.matching_from_pairs(model_a, self.model_b, self.pairs)
+        self.scale = self._scale(model_a)
         self.comparison = compare.Comparison(model_a, clip_a, self.model_b, self.clip_b, self.align,
-                                             matching)
+                                             matching, self.scale)
         self.report = compare.compare(model_a, clip_a, self.model_b, self.clip_b,
                                       strip_times(model_a, clip_a, self.model_b, self.clip_b),
-                                      self.align, matching)
+                                      self.align, matching, self.scale)
         self._now = (None, None)
         self._strip = (None, None)
         self.measures += 1
+
+    def _scale(self, model_a: Model) -> float:
+        """B's scale: 1 when matched by name (the same rig's versions); with
+        a bone map (a retarget's source, another rig), A's rest size over B's,
+        so B is shown and measured at A's size."""
+        if self.pairs is None:
+            return 1.0
+        size_b = compare.rest_size(self.model_b)
+        return compare.rest_size(model_a) / size_b if size_b > 0 else 1.0
 
     def stale(self, model_a: Model, clip_a: int) -> bool:
         """True when the measures are not of ``model_a`` playing ``clip_a``."""
@@ -174,9 +185,10 @@ class Comparing:
 
     def placement(self, bounds_a, right: np.ndarray) -> np.ndarray:
         """(4, 4) B's placement for the mode: identity over A, else moved beside it."""
-        out = np.eye(4)
+        out = np.diag([self.scale, self.scale, self.scale, 1.0])
         if self.mode == "beside":
-            out[:3, 3] = beside_offset(bounds_a, self.bounds_b, np.asarray(right, np.float64))
+            scaled = tuple(np.asarray(v, np.float64) * self.scale for v in self.bounds_b)
+            out[:3, 3] = beside_offset(bounds_a, scaled, np.asarray(right, np.float64))
         return out
 
     @property

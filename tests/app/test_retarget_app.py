@@ -155,3 +155,19 @@ def test_a_failed_retarget_shows_the_character_and_one_error(bcn):
         assert view.status.startswith("error: ") and view.status.endswith("(not retargeted)")
     finally:
         view.close()
+
+
+def test_the_source_beside_is_shown_and_measured_at_the_character_s_size(bcn):
+    """--retarget M --compare M: B is the motion, matched by the bone map and
+    scaled to the character's rest size (BCN is ~1.8 units, CMU ~16)."""
+    from game.analysis.compare import rest_size
+    view = Viewer(bcn, synchronous=True, retarget=Request(CMU), compare=CMU, beside=True, align="root")
+    try:
+        comparing = view.ui.comparing
+        assert comparing is not None and comparing.pairs and comparing.mode == "beside"
+        assert comparing.scale == pytest.approx(rest_size(view.model) / rest_size(comparing.model_b))
+        placement = comparing.slot_b.group.placement[0]
+        assert np.allclose(np.diag(placement)[:3], comparing.scale)
+        assert comparing.report.max_error < 0.2 * comparing.size       # same motion, other proportions
+    finally:
+        view.close()
