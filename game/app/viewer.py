@@ -322,6 +322,9 @@ class Viewer:
         done = prepared.retargeted
         if done is None:
             return
+        names = {n: j for j, n in enumerate(done.model.skeleton.names)}
+        self.ui.retarget_marks = (done.clip, np.array([names[n] for n in done.bone_map.unmapped_target
+                                                       if n in names], np.int64))
         self.compare.offer_retarget(done)
         if self.on_report is not None:
             for line in done.lines():

@@ -95,6 +95,7 @@ class ViewerUi:
         self.scrub = timeline.Scrub()
         self.curve_view = CurveView()
         self.comparing: Comparing | None = None     # the A/B comparison shown (game/ui/comparison.py)
+        self.retarget_marks = None      # (retargeted clip, its unmapped joints (skeleton indices)) or None
         self.inspector_shown = False
         self.trail_shown = False
         self.user_selected = False
@@ -129,6 +130,7 @@ class ViewerUi:
     def install(self, data: ModelUi) -> None:
         """A new model: its UI data; the selection starts again at the first joint."""
         self.data = data
+        self.retarget_marks = None
         self.context.overlays.selected = 0
         self.user_selected = self.inspector_shown = False
         self.clip_list = timeline.ClipListState(len(data.model.clips))
@@ -400,6 +402,15 @@ class ViewerUi:
         if self.comparing is None or playback is None:
             return None
         return self.comparing.joint_colors(playback.seconds, joints)
+
+    def unmapped_mask(self, joints: np.ndarray) -> np.ndarray | None:
+        """(len(joints),) bool: which of the first character's ``joints``
+        (skeleton indices) the retarget shown left unmapped, while its clip
+        plays; None otherwise."""
+        playback = self.playback()
+        if self.retarget_marks is None or playback is None or playback.clip != self.retarget_marks[0]:
+            return None
+        return np.isin(np.asarray(joints), self.retarget_marks[1])
 
     def compared_group(self):
         """B's pose-store group while the comparison is shown, else None."""

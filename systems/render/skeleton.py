@@ -32,6 +32,7 @@ ROOT_COLOR = (1.0, 0.45, 0.15)
 END_COLOR = (0.35, 0.90, 0.45)
 SELECTED_COLOR = (1.0, 0.25, 0.9)
 FLIP_COLOR = (1.0, 0.15, 0.15)           # joints whose rotation keys flip near now
+UNMAPPED_COLOR = (0.42, 0.42, 0.46)      # joints a retarget left unmapped (while its clip plays)
 BONE_WIDTH = 2.0                         # framebuffer pixels
 
 
@@ -99,11 +100,16 @@ def _selecting(overlays: Overlays, ui) -> bool:
 
 def _colors(group: CharacterGroup, look: SkeletonLook, overlays: Overlays, ui) -> np.ndarray:
     """(n * Jv, 3): each joint's colour; the selected joint lit when a
-    joint is being looked at, the first character's flipping joints red;
+    joint is being looked at, the first character's flipping joints red,
+    its joints a retarget left unmapped grey (while that clip plays);
     while comparing, the first character's joints by their error now
     (game.ui.comparison.error_colors; the selection and flips still win)."""
     tinted = look.colors.copy()
-    errors = ui.error_colors(look.visible) if ui is not None and group is ui.group() else None
+    first = ui is not None and group is ui.group()
+    errors = ui.error_colors(look.visible) if first else None
+    unmapped = ui.unmapped_mask(look.visible) if first else None
+    if unmapped is not None:
+        tinted[unmapped] = UNMAPPED_COLOR
     selecting = _selecting(overlays, ui)
     if selecting and len(look.visible):             # the selected joint
         tinted[overlays.selected % len(look.visible)] = SELECTED_COLOR

@@ -171,3 +171,15 @@ def test_the_source_beside_is_shown_and_measured_at_the_character_s_size(bcn):
         assert comparing.report.max_error < 0.2 * comparing.size       # same motion, other proportions
     finally:
         view.close()
+
+
+def test_unmapped_joints_are_marked_while_the_retargeted_clip_plays(bcn):
+    view = Viewer(bcn, synchronous=True, retarget=Request(CMU))
+    try:
+        names = view.model.skeleton.names
+        joints = np.array([names.index("B_LowerPelvis"), names.index("B_Hip_Left")])
+        assert view.ui.unmapped_mask(joints).tolist() == [True, False]
+        view.playback().clip = 0                       # the character's own clip: no marks
+        assert view.ui.unmapped_mask(joints) is None
+    finally:
+        view.close()
