@@ -83,9 +83,11 @@ poses only, :func:`retarget_pose` the poses, :func:`retarget_clip` the clip):
    ancestor; the least depth; ties: the one whose source joint travels
    farthest over the clip, then the first pair).  Its world position is
    ``P_t_rest + k * G * (P_s(t) - P_s_rest)`` with ``k = leg_t / leg_s``; a
-   rig's **leg length** is the rest height (along its up) of the root above
-   its lowest mapped joint (the toes or feet in a humanoid map); when either
-   is zero the ratio of the mapped bones' summed rest lengths, else 1.
+   rig's **leg length** is the summed rest length of the bones from its
+   lowest mapped joint (along its up: the toes or feet in a humanoid map)
+   up to the root (the planted feet then slide least: a rest height would
+   shrink with a leg spread or bent at rest); when either is zero the ratio
+   of the mapped bones' summed rest lengths, else 1.
    ``in_place=True`` drops the horizontal part (across the source's up) of
    ``P_s(t) - P_s_rest``: the root stays over its rest position and only
    moves up and down.  ``ground="clip"`` measures heights from floors
@@ -413,12 +415,28 @@ def _rig_up(positions: np.ndarray, skeleton: Skeleton, joints, root: int) -> np.
     return WORLD_UP.copy() if up is None else up
 
 
-def leg_length(positions: np.ndarray, joints, root: int, up: np.ndarray) -> float:
-    """Rest height (model units, along unit ``up``) of ``root`` above the lowest of
-    ``joints`` in ``positions (J, 3)``; 0 when none is below it."""
+def leg_length(positions: np.ndarray, joints, root: int, up: np.ndarray,
+               parents: np.ndarray | None = None) -> float:
+    """The leg's rest length (model units): with ``parents``, the summed
+    lengths of the bones on the path from the lowest of ``joints`` (along
+    unit ``up``, in ``positions (J, 3)``) up to ``root`` (0 when it does not
+    hang from ``root``); without, the rest height of ``root`` above that
+    lowest joint (0 when none is below it)."""
     joints = np.asarray(joints, np.int64)
+    if not len(joints):
+        return 0.0
     heights = positions[joints] @ up
-    return max(float(positions[root] @ up - heights.min()), 0.0) if len(joints) else 0.0
+    low = int(joints[np.argmin(heights)])
+    if parents is None:
+        return max(float(positions[root] @ up - heights.min()), 0.0)
+    total, joint = 0.0, low
+    while joint != root:
+        parent = int(parents[joint])
+        if parent < 0:
+            return 0.0
+        total += float(np.linalg.norm(positions[joint] - positions[parent]))
+        joint = parent
+    return total
 
 
 def _rig_size(positions: np.ndarray) -> float:
@@ -528,8 +546,8 @@ def align_rigs(target: Model, source: Model, pairs, source_clip: int | None = No
     follows = has_direction & (np.bincount(edge_pair[edge_direct], minlength=count) == 1)
 
     # leg lengths and their ratio
-    t_leg = leg_length(pt, tj, int(tj[root]), t_up)
-    s_leg = leg_length(ps, sj, int(sj[root]), s_up)
+    t_leg = leg_length(pt, tj, int(tj[root]), t_up, t_skel.parents)
+    s_leg = leg_length(ps, sj, int(sj[root]), s_up, s_skel.parents)
     if t_leg > 1e-9 * max(_rig_size(pt[tj]), 1e-300) and s_leg > 1e-9 * max(_rig_size(ps[sj]), 1e-300):
         scale = t_leg / s_leg
     else:

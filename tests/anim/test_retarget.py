@@ -101,11 +101,21 @@ def test_keys_are_exactly_the_source_frames(bvh, onto_rig):
     assert clip.name == "Motion (01_01)"
 
 
+def leg_path(model, rest, up_axis):
+    """The rest length of the bones from the lowest joint (along ``up_axis``) up to the root joint 0."""
+    joint, total = int(np.argmin(rest[:, up_axis])), 0.0
+    while joint != 0:
+        parent = int(model.skeleton.parents[joint])
+        total += float(np.linalg.norm(rest[joint] - rest[parent]))
+        joint = parent
+    return total
+
+
 def test_hips_height_scales_by_the_leg_ratio_and_in_place_stays(bvh, rig, onto_rig):
     pairs, result = onto_rig
     times = rt.key_times(bvh.clips[0])
     src_rest, dst_rest = rigs.rest_positions(bvh), rigs.rest_positions(rig)
-    ratio = (dst_rest[0, 2] - dst_rest[:, 2].min()) / (src_rest[0, 1] - src_rest[:, 1].min())   # Z-up / Y-up
+    ratio = leg_path(rig, dst_rest, 2) / leg_path(bvh, src_rest, 1)                         # Z-up / Y-up
     src_hips = world(bvh, 0, times)[0][:, 0]
     dst_hips = world(result, 0, times)[0][:, 0]
     assert np.allclose(dst_hips[:, 2], ratio * src_hips[:, 1], atol=1e-6 * ratio)
@@ -170,9 +180,9 @@ def test_onto_bcn_epileptic_bones_follow_the_source(bvh, bcn):
     assert np.all(np.isnan(errors[:, ~al.has_direction]))       # hands, toes, head: no mapped child
     assert errors[:, corresponding].max() < 2.0
     assert quality.frame_alignment(bvh.clips[0], clip).exact
-    # the leg ratio: BCN's pelvis above its toes against 01_01's hips above its toes
+    # the leg ratio: BCN's bones from its lowest toe up to the pelvis against 01_01's up to the hips
     assert al.scale == pytest.approx(al.target_leg / al.source_leg)
-    assert 0.9 < al.target_leg < 1.1 and 16 < al.source_leg < 17
+    assert 1.1 < al.target_leg < 1.25 and 19 < al.source_leg < 20.5
 
 
 def test_a_hips_with_other_child_layout_is_fitted_and_turns_as_the_source(bvh):
