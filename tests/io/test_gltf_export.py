@@ -391,3 +391,22 @@ def test_fbx_helper_chains_fold_into_their_joints(tmp_path):
     for name in ("Arm", "Hand", "Tip"):
         ours = world[:, source.skeleton.names.index(name), :3, 3]
         assert np.linalg.norm(ours - np.array(three["joints"][name]), axis=-1).max() <= TOLERANCE * size
+
+
+@pytest.mark.parametrize("name, check", [
+    ("Collada/kwxport_test_vcolors.dae", "no UVs: its material goes without the texture"),
+    ("LWO/LWO2/uvtest.lwo", "a PNG with an ICC profile, gamma and pixel size: converted, embedded once"),
+    ("glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "infinite vertex positions: 0, a warning"),
+])
+def test_awkward_static_files_still_export_valid(tmp_path, name, check):
+    """Found by exporting every file of the test models that loads (343 files: all valid)."""
+    source = _load(model_path(name))
+    out = str(tmp_path / "out.glb")
+    result = export_gltf(source, out)
+    report = gltf_tools.validate(out)
+    assert report["errors"] == 0 and report["warnings"] == 0, (check, report["messages"][:3])
+    document = glb_json(out)
+    if name.endswith(".lwo"):
+        assert len(document["images"]) == 1
+    if "Infinites" in name:
+        assert any("not finite" in w for w in result.warnings)

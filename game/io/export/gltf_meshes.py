@@ -58,7 +58,8 @@ class MeshWriter:
         self.model, self.nodes, self.buffer, self.document = model, nodes, buffer, document
         self.rest_world = np.asarray(rest_world, np.float64)
         self.warnings = warnings
-        self._materials: dict[int, int] = {}
+        self._materials: dict[tuple[int, bool], int] = {}     # (material, textured) -> glTF material
+        self._textures: dict[str, int | None] = {}     # image file -> glTF texture
         self.morph_nodes: dict[int, int] = {}          # model mesh index -> its node (weights channels)
 
     def add_all(self) -> list[int]:
@@ -101,20 +102,20 @@ class MeshWriter:
     # --- geometry
     def _primitive(self, mesh: Mesh) -> dict:
         buffer = self.buffer
-        positions = np.asarray(mesh.vertices, np.float32)
+        positions = self._finite(mesh, "vertex positions", mesh.vertices).astype(np.float32)
         attributes = {"POSITION": buffer.accessor(positions, FLOAT, ARRAY_BUFFER, bounds=True)}
         normals = np.asarray(mesh.normals, np.float64)
         if normals.shape == positions.shape and np.any(normals):
             attributes["NORMAL"] = buffer.accessor(unit_normals(normals), FLOAT, ARRAY_BUFFER)
         if mesh.uvs is not None and len(mesh.uvs) == len(positions):
-            uv = np.asarray(mesh.uvs, np.float64)
+            uv = self._finite(mesh, "UVs", mesh.uvs)
             attributes["TEXCOORD_0"] = buffer.accessor(np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]),
                                                        FLOAT, ARRAY_BUFFER)
         faces = np.asarray(mesh.faces, np.int64).reshape(-1)
         kind = UINT16 if len(positions) < 65535 else UINT32
         primitive = {"attributes": attributes, "mode": 4,
                      "indices": buffer.accessor(faces, kind, ELEMENT_ARRAY_BUFFER)}
-        material = self._material(mesh.material_index)
+        material = self._material(mesh.material_index, "TEXCOORD_0" in attributes)
         if material is not None:
             primitive["material"] = material
         return primitive
@@ -192,19 +193,34 @@ class MeshWriter:
         self.document["nodes"][parent].setdefault("children", []).append(index)
         return []
 
+    def _finite(self, mesh: Mesh, what: str, values) -> np.ndarray:
+        """``values`` as float64 with every value that is not finite made 0 (glTF's JSON
+        bounds cannot hold them), with a warning naming the mesh."""
+        values = np.asarray(values, np.float64)
+        bad = ~np.isfinite(values)
+        if bad.any():
+            self.warnings.append(f"mesh '{mesh.name}': {int(bad.any(axis=-1).sum())} {what} were not "
+                                 f"finite numbers; written as 0")
+            values = np.where(bad, 0.0, values)
+        return values
+
     # --- materials
-    def _material(self, index: int) -> int | None:
+    def _material(self, index: int, with_uvs: bool = True) -> int | None:
+        """The glTF material of model material ``index``; for a mesh without
+        UVs (``with_uvs`` False) one without its texture (glTF needs the UVs)."""
         materials = self.model.materials
         if not 0 <= index < len(materials):
             return None
-        if index not in self._materials:
-            self._materials[index] = self._append("materials", self._material_entry(materials[index]))
-        return self._materials[index]
+        textured = with_uvs and bool(materials[index].texture)
+        key = (index, textured)
+        if key not in self._materials:
+            self._materials[key] = self._append("materials", self._material_entry(materials[index], textured))
+        return self._materials[key]
 
-    def _material_entry(self, material: Material) -> dict:
+    def _material_entry(self, material: Material, textured: bool = True) -> dict:
         pbr = {"baseColorFactor": [float(c) for c in material.diffuse] + [1.0],
                "metallicFactor": 0.0, "roughnessFactor": 1.0}
-        texture = self._texture(material.texture) if material.texture else None
+        texture = self._texture(material.texture) if material.texture and textured else None
         if texture is not None:
             pbr["baseColorTexture"] = {"index": texture}
         entry = {"pbrMetallicRoughness": pbr}
@@ -213,6 +229,13 @@ class MeshWriter:
         return entry
 
     def _texture(self, path: str) -> int | None:
+        """The glTF texture of the image file ``path`` (each file embedded once)."""
+        if path in self._textures:
+            return self._textures[path]
+        self._textures[path] = texture = self._embed(path)
+        return texture
+
+    def _embed(self, path: str) -> int | None:
         try:
             data, mime = image_bytes(path)
         except (OSError, ValueError) as exc:
@@ -260,12 +283,32 @@ def column_major(matrix: np.ndarray) -> list[float]:
     return [float(v) for v in affine(matrix).T.reshape(16)]
 
 
+COLOUR_CHUNKS = (b"gAMA", b"cHRM", b"iCCP", b"sBIT", b"pHYs", b"acTL")   # what glTF readers may not honour
+
+
+def plain_png(data: bytes) -> bool:
+    """A PNG every glTF reader takes as it is: 8 bits per channel, not
+    interlaced, no colour-space, pixel-shape or animation chunks (others are
+    converted; the validator warns about them)."""
+    if not (len(data) > 28 and data[12:16] == b"IHDR" and data[24] == 8 and data[28] == 0):
+        return False
+    at = 8
+    while at + 8 <= len(data):
+        length, kind = int.from_bytes(data[at:at + 4], "big"), data[at + 4:at + 8]
+        if kind in COLOUR_CHUNKS:
+            return False
+        if kind == b"IDAT":
+            return True
+        at += 12 + length
+    return True
+
+
 def image_bytes(path: str) -> tuple[bytes, str]:
-    """(bytes, MIME type) of an image file as glTF takes it: PNG or JPEG
-    unchanged, anything else converted to PNG (Pillow)."""
+    """(bytes, MIME type) of an image file as glTF takes it: PNG (8 bits, not
+    interlaced) or JPEG unchanged, anything else converted to PNG (Pillow)."""
     with open(path, "rb") as handle:
         data = handle.read()
-    if data.startswith(b"\x89PNG\r\n\x1a\n"):
+    if data.startswith(b"\x89PNG\r\n\x1a\n") and plain_png(data):
         return data, "image/png"
     if data.startswith(b"\xff\xd8\xff"):
         return data, "image/jpeg"
@@ -273,7 +316,9 @@ def image_bytes(path: str) -> tuple[bytes, str]:
     try:
         with Image.open(io.BytesIO(data)) as picture:
             out = io.BytesIO()
-            picture.convert("RGBA").save(out, "PNG")
+            converted = picture.convert("RGBA")
+            converted.info = {}                 # no ICC profile, gamma or pixel size carried over
+            converted.save(out, "PNG")
     except (UnidentifiedImageError, OSError) as exc:
         raise ValueError(f"not an image Pillow can read ({exc})") from None
     return out.getvalue(), "image/png"
