@@ -49,6 +49,8 @@ class CompareSession:
         self.prepare = prepare
         self.synchronous = synchronous
         self.path = path
+        self._given = (path, clip_key)        # the B and clip of the command line (a retarget's replace them)
+        self._offered = None                  # (motion path, its bone map's pairs, its clip) of a retarget
         self.wanted = bool(shown and path)
         self.align, self.clip_key, self.mode = align, clip_key, mode
         self.prepared = None                  # B's game.app.viewer.Prepared, once loaded
@@ -67,6 +69,11 @@ class CompareSession:
         """Compare against ``path``: load it in the background (the current B stays until then)."""
         viewer = self.viewer
         self.path, self.wanted = path, True
+        offered = self._offered
+        if offered is not None and path == offered[0]:
+            self.pairs, self.clip_key = offered[1], offered[2]
+        elif self.pairs is not None:                  # another file: matched by name, its own clip
+            self.pairs, self.clip_key = None, None
         if self._future is not None:
             self._future.cancel()
         viewer.status = f"loading {os.path.basename(path)} to compare ..."
@@ -109,6 +116,7 @@ class CompareSession:
         unless another B was given, ``compare.toggle`` shows that motion
         beside A, joints matched by the bone map, playing its source clip."""
         motion = retargeted.motion.source
+        self._offered = (motion, dict(retargeted.bone_map.pairs), retargeted.source_clip)
         if self.path is not None and self.pairs is None and self.path != motion:
             return                                      # another B was given: it stays
         fresh = self.path != motion or self.pairs is None
@@ -117,6 +125,17 @@ class CompareSession:
         if fresh and not self.wanted:
             self.mode = "beside"
         self.prepared = None
+
+    def forget_retarget(self) -> None:
+        """Another character is opened: a retarget's motion is B no more (the
+        command line's B, if any, is again)."""
+        if self._offered is None:
+            return
+        self._offered = None
+        if self.pairs is not None:
+            self.close()
+            self.pairs, self.prepared = None, None
+            self.path, self.clip_key = self._given
 
     # --- the viewer's calls
     def poll(self) -> None:
@@ -160,8 +179,11 @@ class CompareSession:
         posing.pose(group, slice(row, row + 1), self.viewer.world.reference)   # shown so at once
 
     def detach(self) -> None:
-        """Before A's characters are replaced (the store is cleared): B's entity goes."""
+        """Before A's characters are replaced (the store is cleared): B's
+        entity and its measures go (:meth:`attach` shows B again, measured
+        against the new A, when it is wanted)."""
         self._despawn()
+        self.viewer.ui.set_comparing(None)
 
     def attach(self) -> None:
         """After A is shown: B again when it is wanted (loading it first when it is not yet)."""
@@ -200,6 +222,7 @@ class CompareSession:
         if self._measured(lambda: comparing.rebuild(model, playback_clip(model, playback.clip)),
                           comparing) is None:
             self.wanted = False
+            viewer.ui.set_comparing(None)             # nothing stale of an earlier B or A stays
             return
         world = viewer.world
         self.entity = world.spawn(prepared.model, _playback_index(comparing))

@@ -69,12 +69,21 @@ def retarget(character: Model, motion_path: str, bone_map: str | None = None, mo
     if not mapping.pairs:
         raise ModelError(motion_path, f"no joint of it maps onto a joint of {os.path.basename(character.source)} "
                                       f"(it has {_some(motion)}; the character has {_some(character)})")
-    names_t = {n: j for j, n in enumerate(character.skeleton.names)}
-    names_s = {n: j for j, n in enumerate(motion.skeleton.names)}
+    names_t, names_s = first_visible(character.skeleton), first_visible(motion.skeleton)
     pairs = [(names_t[t], names_s[s]) for t, s in mapping.pairs.items()]
     clip = retarget_clip(character, motion, index, pairs, in_place=in_place, ground="clip")
     model = dataclasses.replace(character, clips=list(character.clips) + [clip])
     return Retargeted(model, len(model.clips) - 1, motion, mapping, index)
+
+
+def first_visible(skeleton) -> dict[str, int]:
+    """Joint name -> its first visible joint (a bone map's names mean those,
+    as game.analysis.bone_map reads them; a repeated name's later joints and
+    hidden helpers are not what it names)."""
+    out: dict[str, int] = {}
+    for joint in skeleton.visible_indices():
+        out.setdefault(skeleton.names[int(joint)], int(joint))
+    return out
 
 
 def _some(model: Model) -> str:

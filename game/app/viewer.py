@@ -32,6 +32,7 @@ from game.app import startup_trace
 from game.app.compare_session import CompareSession
 from game.app.frame_clock import FixedStepper
 from game.app.jobs import Jobs
+from game.app.retargeting import first_visible
 from game.app.working_state import WorkingState
 from game.app.world import World
 from game.core.errors import ModelError, ViewerError
@@ -303,7 +304,10 @@ class Viewer:
         onto the model shown: it loads again with the retargeted clip, in the
         background (the model keeps playing meanwhile)."""
         from game.app.retargeting import Request
-        path = path or (self.retarget.motion if self.retarget else None) or self.second
+        if path is None and self.retarget is not None:
+            self.open(self.path)                 # the same request again: its clip and bone map kept
+            return
+        path = path or self.second
         if path is None:
             self.status = ("nothing to retarget: give main.py CHARACTER MOTION, --retarget MOTION, "
                            "or drop a motion file with Ctrl held")
@@ -322,7 +326,7 @@ class Viewer:
         done = prepared.retargeted
         if done is None:
             return
-        names = {n: j for j, n in enumerate(done.model.skeleton.names)}
+        names = first_visible(done.model.skeleton)
         self.ui.retarget_marks = (done.clip, np.array([names[n] for n in done.bone_map.unmapped_target
                                                        if n in names], np.int64))
         self.compare.offer_retarget(done)
@@ -481,6 +485,8 @@ class Viewer:
         if self.input.dropped:
             path = self.input.dropped[-1]
             self.input.dropped.clear()
+            self.retarget = None                 # a new character: the retarget was the old one's
+            self.compare.forget_retarget()
             self.open(path)
         if self.input.compare_dropped:
             path = self.input.compare_dropped[-1]

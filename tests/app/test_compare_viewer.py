@@ -230,3 +230,19 @@ def test_the_window_s_viewer_loads_b_once_a_is_shown():
         assert view.ui.comparing is not None and view.error is None
     finally:
         view.close()
+
+
+def test_a_new_a_that_b_does_not_match_leaves_no_stale_comparison():
+    """FBX compared with itself, then 01_01.bvh opened as A: B matches none of
+    its joints, so the comparison goes (its measures were of the old A)."""
+    view = Viewer(FBX, synchronous=True, compare=FBX)
+    try:
+        assert view.ui.comparing is not None
+        view.open(CMU)
+        view._future.result()
+        view.tick(STEP)
+        assert view.model.source.endswith("01_01.bvh") and view.ui.comparing is None
+        assert view.ui.error_colors(view.model.skeleton.visible_indices()) is None
+        assert "compare" not in view.hud_text()
+    finally:
+        view.close()

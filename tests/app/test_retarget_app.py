@@ -183,3 +183,48 @@ def test_unmapped_joints_are_marked_while_the_retargeted_clip_plays(bcn):
         assert view.ui.unmapped_mask(joints) is None
     finally:
         view.close()
+
+
+def test_after_a_retarget_other_files_are_themselves(bcn):
+    """A B dropped with Shift is matched by name, not by the retarget's bone
+    map; a file dropped plainly opens without the retarget; the retarget key
+    repeats the request with its clip and bone map."""
+    reduced = os.path.join(ROOT, "assets", "models", "01_01_every6.bvh")
+    view = Viewer(CMU, synchronous=True, retarget=Request(CMU, 0, None))
+    try:
+        view.input.compare_dropped.append(reduced)
+        view.tick(STEP)
+        view.compare._future.result()
+        view.tick(STEP)
+        assert view.ui.comparing.pairs is None and view.ui.comparing.comparison.matching.count == 38
+        before = view.retarget
+        view.retarget_motion(None)
+        assert view.retarget is before
+        view._future.result()
+        view.tick(STEP)
+        view.input.dropped.append(FBX)
+        view.tick(STEP)
+        view._future.result()
+        view.tick(STEP)
+        assert view.retarget is None and [c.name for c in view.model.clips] == ["Armature|ArmatureAction"]
+    finally:
+        view.close()
+
+
+def test_duplicate_names_retarget_the_joint_the_map_names(tmp_path):
+    """A character with two joints named LeftArm: the bone map means the first
+    visible one, and the retarget moves that one."""
+    import dataclasses
+
+    from game.app.retargeting import first_visible
+    character = load_model(CMU)
+    names = list(character.skeleton.names)
+    names[names.index("RightArm")] = "LeftArm"
+    character = dataclasses.replace(character, skeleton=dataclasses.replace(character.skeleton, names=names),
+                                    clips=[])
+    character.source = "renamed.bvh"
+    assert first_visible(character.skeleton)["LeftArm"] == names.index("LeftArm")
+    done = retarget(character, CMU)
+    joint = names.index("LeftArm")
+    rotation = done.model.clips[done.clip].rotation
+    assert joint in rotation.joints.tolist()

@@ -410,3 +410,28 @@ def test_awkward_static_files_still_export_valid(tmp_path, name, check):
         assert len(document["images"]) == 1
     if "Infinites" in name:
         assert any("not finite" in w for w in result.warnings)
+
+
+def test_edge_scenes_are_valid_glTF(tmp_path):
+    """A skeleton with no clip and no mesh (no buffer at all); a skinned mesh
+    whose unweighted vertices move with one of its own bones (a skin joint
+    is never listed twice)."""
+    import dataclasses
+    bare = dataclasses.replace(_load(os.path.join(ASSETS, "01_01.bvh")), clips=[], meshes=[])
+    for suffix in (".glb", ".gltf"):
+        out = str(tmp_path / ("bare" + suffix))
+        export_gltf(bare, out)
+        assert gltf_tools.validate(out)["errors"] == 0
+    fbx = _load(os.path.join(ASSETS, "animation_with_skeleton.fbx"))
+    mesh = fbx.meshes[0]
+    keep = mesh.weight_vertex >= 10                          # vertices 0-9 lose their weights
+    loose = dataclasses.replace(mesh, weight_vertex=mesh.weight_vertex[keep], weight_bone=mesh.weight_bone[keep],
+                                weight_value=mesh.weight_value[keep], node_joint=int(mesh.bone_joints[0]),
+                                node_offset=np.linalg.inv(fbx.skeleton.rest_matrix[mesh.bone_joints[0]]))
+    model = dataclasses.replace(fbx, meshes=[loose])
+    out = str(tmp_path / "loose.glb")
+    export_gltf(model, out)
+    report = gltf_tools.validate(out)
+    assert report["errors"] == 0, report["messages"][:3]
+    joints = glb_json(out)["skins"][0]["joints"]
+    assert len(joints) == len(set(joints)) == len(mesh.bone_joints) + 1

@@ -145,8 +145,8 @@ def export_gltf(model: Model, out: str, clip_key=None, reduce: str | None = None
             result.clips.append(exported)
     if not document["nodes"]:
         raise ModelError(model.source, "has nothing to export (no joints, no meshes)")
-    document["buffers"] = [{"byteLength": buffer.length}] if buffer.length else []
-    if buffer.length:
+    if buffer.length:                       # glTF's top-level arrays may not be empty
+        document["buffers"] = [{"byteLength": buffer.length}]
         document["bufferViews"], document["accessors"] = buffer.views, buffer.accessors
     binary = buffer.data()
     data = glb_bytes(document, binary) if out.lower().endswith(".glb") else gltf_bytes(document, binary)

@@ -87,7 +87,7 @@ def glb_bytes(document: dict, binary: bytes) -> bytes:
 
 def gltf_bytes(document: dict, binary: bytes) -> bytes:
     """A .gltf JSON file with the buffer embedded as a base64 data URI."""
-    if binary:
+    if binary and document.get("buffers"):
         document["buffers"][0]["uri"] = ("data:application/octet-stream;base64,"
                                          + base64.b64encode(binary).decode("ascii"))
     return json.dumps(document, indent=1).encode("utf-8")

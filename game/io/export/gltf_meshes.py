@@ -124,14 +124,23 @@ class MeshWriter:
     def _skin(self, mesh: Mesh, primitive: dict) -> int:
         joints, weights, _ = skinning.pack_weights(mesh)
         targets, inverse_binds = [], []
+
+        def add(node: int, bind: np.ndarray) -> None:
+            """glTF's skin joints are unique: a node already among them gets
+            a child (no transform: the node's world) to stand in for it."""
+            if node in targets:
+                name = self.document["nodes"][node].get("name", "joint")
+                child = self._append("nodes", {"name": f"{name}_bind{len(targets)}"})
+                self.document["nodes"][node].setdefault("children", []).append(child)
+                node = child
+            targets.append(node)
+            inverse_binds.append(bind)
         for bone, joint in enumerate(mesh.bone_joints):
             node, above = self._node_for(int(joint))
-            targets.append(node)
-            inverse_binds.append(above @ np.asarray(mesh.offsets[bone], np.float64))
+            add(node, above @ np.asarray(mesh.offsets[bone], np.float64))
         loose = np.asarray(weights, np.float64).sum(axis=1) == 0
         if loose.any():                                 # unweighted: rigid with the mesh's node
-            targets.append(self._anchor(mesh))
-            inverse_binds.append(self._anchor_bind(mesh))
+            add(self._anchor(mesh), self._anchor_bind(mesh))
             joints = joints.copy()
             weights = weights.copy()
             joints[loose, 0] = len(targets) - 1
