@@ -105,6 +105,8 @@ def prepare(path: str, clip_key=None, wait_kernels: bool = False, retarget=None)
             model = retargeted.model
         except ModelError as exc:
             problem = exc.with_traceback(None)
+        except Exception as exc:             # the character shows anyway: one line on the motion
+            problem = ModelError(retarget.motion, f"cannot retarget it: {type(exc).__name__}: {exc}")
     clip = model.find_clip(clip_key, source=path)
     if retargeted is not None and clip_key is None:
         clip = retargeted.clip
