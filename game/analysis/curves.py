@@ -188,12 +188,9 @@ def folded_samples(model: Model, library: ClipLibrary, clip_index: int, joint: i
 def continuous_quaternions(q: np.ndarray) -> np.ndarray:
     """``q (n, 4)`` with signs made continuous: the first with ``w >= 0``,
     each later one in the hemisphere of the one before."""
-    q = np.array(q, np.float64)
-    if not len(q):
-        return q
-    negative = np.einsum("ki,ki->k", q[1:], q[:-1]) < 0
-    parity = np.concatenate([[q[0, 0] < 0], negative]).astype(np.int64).cumsum() % 2
-    q[parity == 1] *= -1.0
+    q = vqs.hemisphere_continuous(q)
+    if len(q) and q[0, 0] < 0:
+        q *= -1.0
     return q
 
 

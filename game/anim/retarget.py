@@ -171,17 +171,6 @@ def quat_angle_degrees(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.degrees(2.0 * np.arccos(np.clip(dot, 0.0, 1.0)))
 
 
-def continuous(q: np.ndarray, axis: int = 0) -> np.ndarray:
-    """``q`` with signs flipped along ``axis`` so consecutive quaternions are in
-    the same hemisphere (dot >= 0); the same rotations."""
-    q = np.moveaxis(np.array(q, np.float64), axis, 0)
-    if len(q) > 1:
-        dots = np.einsum("k...i,k...i->k...", q[1:], q[:-1])
-        sign = np.cumprod(np.where(dots < 0, -1.0, 1.0), axis=0)
-        q[1:] *= sign[..., None]
-    return np.moveaxis(q, 0, axis)
-
-
 def _wahba(target_dirs: np.ndarray, source_dirs: np.ndarray) -> np.ndarray | None:
     """The rotation (quaternion) best turning ``source_dirs`` (E, 3) onto
     ``target_dirs``; None when they do not fix one (fewer than two non-parallel)."""
@@ -699,7 +688,7 @@ def retarget_clip(target: Model, source: Model, source_clip: int, pairs,
     posed = retarget_pose(target, source, source_clip, pairs, times, in_place, ground, alignment)
     joints = np.sort(posed.alignment.target_joints).astype(np.int32)
     count = len(times)
-    rotations = continuous(posed.local_rotation[:, joints], axis=0)          # (K, P, 4)
+    rotations = vqs.hemisphere_continuous(posed.local_rotation[:, joints], axis=0)          # (K, P, 4)
     rotation = TrackSet(joints, np.arange(len(joints) + 1, dtype=np.int64) * count,
                         np.tile(times, len(joints)), rotations.transpose(1, 0, 2).reshape(-1, 4))
     translation = TrackSet(np.array([posed.root_joint], np.int32), np.array([0, count], np.int64),

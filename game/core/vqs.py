@@ -215,3 +215,15 @@ def slerp(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
     w1 = np.where(small, u, np.sin(u * theta) / sin_theta) * sign
     out = w0[..., None] * q0 + w1[..., None] * q1
     return out / np.sqrt(np.einsum("...i,...i->...", out, out))[..., None]
+
+
+def hemisphere_continuous(q: np.ndarray, axis: int = 0) -> np.ndarray:
+    """``q`` (float64 copy) with signs flipped along ``axis`` so that each
+    quaternion is in the hemisphere of the one before it (dot >= 0): the
+    same rotations, and an interpolation between neighbours turns the short
+    way.  The first keeps its sign."""
+    q = np.moveaxis(np.array(q, np.float64), axis, 0)
+    if len(q) > 1:
+        dots = np.einsum("k...i,k...i->k...", q[1:], q[:-1])
+        q[1:] *= np.cumprod(np.where(dots < 0, -1.0, 1.0), axis=0)[..., None]
+    return np.moveaxis(q, 0, axis)

@@ -27,12 +27,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from game.anim import posing
+from game.anim import posing, reduce
 from game.anim.clip_library import ClipLibrary
+from game.core import vqs
 from game.core.model import KINDS, Clip, Model
-from game.io.export.gltf_skeleton import JointNodes, continuous, local_matrices, trs
-
-PATHS = {"translation": "translation", "rotation": "rotation", "scale": "scale"}
+from game.io.export.gltf_skeleton import JointNodes, local_matrices, trs
 
 
 @dataclass
@@ -68,7 +67,6 @@ def plan_channels(model: Model, clip: Clip, nodes: JointNodes) -> list[Channel]:
     still comes through the posing)."""
     keyed = _track_times(clip)
     varying = _varying_tracks(clip)
-    every = clip_key_times(clip)
     channels = []
     for position, chain in enumerate(nodes.chains):
         tracks = {kind: [n for n in chain if (n, kind) in keyed] for kind in KINDS}
@@ -83,16 +81,9 @@ def plan_channels(model: Model, clip: Clip, nodes: JointNodes) -> list[Channel]:
                     or [np.zeros(1)]
                 channels.append(Channel(position, kind, key_grid(np.concatenate(own), clip.duration), True))
             else:
-                channels.append(Channel(position, kind, key_grid(_with_midpoints(every), clip.duration),
+                channels.append(Channel(position, kind, key_grid(reduce.measured_times(clip), clip.duration),
                                         False))
     return channels
-
-
-def clip_key_times(clip: Clip) -> np.ndarray:
-    """Every key time of the clip (all tracks, morph weights too), sorted, unique."""
-    parts = [clip.tracks(kind).times for kind in KINDS] + [clip.weights.times]
-    times = np.unique(np.concatenate(parts))
-    return times if len(times) else np.zeros(1)
 
 
 def _varying_tracks(clip: Clip) -> set[tuple[int, str]]:
@@ -141,12 +132,6 @@ def _exact(model: Model, kind: str, chain: list[int], tracks: dict, moving: dict
             if any(a in moving["rotation"] or a in moving["scale"] for a in chain[:i]):
                 return False
     return True
-
-
-def _with_midpoints(times: np.ndarray) -> np.ndarray:
-    if len(times) < 2:
-        return times
-    return np.unique(np.concatenate([times, (times[:-1] + times[1:]) / 2.0]))
 
 
 def sample_channels(model: Model, clip_index: int, channels: list[Channel], nodes: JointNodes,
@@ -232,7 +217,7 @@ def _insert(channel: Channel, times: np.ndarray, values: np.ndarray) -> np.ndarr
     added[len(channel.times):] = True
     channel.times = all_times[order]
     merged = np.concatenate([channel.values, values])[order]
-    channel.values = continuous(merged) if channel.kind == "rotation" else merged
+    channel.values = vqs.hemisphere_continuous(merged) if channel.kind == "rotation" else merged
     added = added[order]
     return added[:-1] | added[1:]
 

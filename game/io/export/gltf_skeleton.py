@@ -114,14 +114,6 @@ def trs(matrices: np.ndarray):
     t, q, s, _ = vqs.from_matrix(matrices)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     if q.ndim >= 2 and len(q) > 1:
-        q = continuous(q)
+        q = vqs.hemisphere_continuous(q)
     return t, q[..., [1, 2, 3, 0]], np.repeat(np.asarray(s)[..., None], 3, axis=-1)
 
-
-def continuous(q: np.ndarray) -> np.ndarray:
-    """``q`` (T, ..., 4) with signs flipped so that each quaternion is in the
-    hemisphere of the one before it along the first axis."""
-    q = np.array(q, np.float64)
-    steps = np.where(np.einsum("...i,...i->...", q[1:], q[:-1]) < 0, -1.0, 1.0)
-    signs = np.concatenate([np.ones((1,) + steps.shape[1:]), np.cumprod(steps, axis=0)])
-    return q * signs[..., None]
