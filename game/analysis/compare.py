@@ -191,13 +191,6 @@ def match_joints(model_a: Model, model_b: Model) -> Matching:
                     _shallowest(model_a, joints_a))
 
 
-def rest_size(model: Model) -> float:
-    """Diagonal of the box around the visible joints in the rest pose (model units)."""
-    library = ClipLibrary.for_model(model)
-    world = posing.pose_at(model, library.clip_count, [0.0], library).world[0]
-    return box_diagonal(world[model.skeleton.visible_indices(), :3, 3])
-
-
 def matching_from_pairs(model_a: Model, model_b: Model, pairs: dict[str, str]) -> Matching:
     """A :class:`Matching` from given pairs (A joint name -> B joint name, e.g.
     a retarget's bone map) instead of names: in A's skeleton order; the

@@ -37,6 +37,7 @@ import os
 import numpy as np
 
 from game.analysis import compare
+from game.anim.reduce import skeleton_size
 from game.core.model import Model
 
 MODES = ("over", "beside")          # B over A (same place), or beside it (to the right)
@@ -165,8 +166,8 @@ class Comparing:
         so B is shown and measured at A's size."""
         if self.pairs is None:
             return 1.0
-        size_b = compare.rest_size(self.model_b)
-        return compare.rest_size(model_a) / size_b if size_b > 0 else 1.0
+        size_b = rest_size(self.model_b)
+        return rest_size(model_a) / size_b if size_b > 0 else 1.0
 
     def stale(self, model_a: Model, clip_a: int) -> bool:
         """True when the measures are not of ``model_a`` playing ``clip_a``."""
@@ -282,12 +283,17 @@ def _amount(value: float, size: float) -> str:
     return f"{value:.3g}{share}"
 
 
+def rest_size(model: Model) -> float:
+    """The box diagonal of ``model``'s visible joints in its rest pose (model
+    units; :func:`game.anim.reduce.skeleton_size` of the rest pose)."""
+    return skeleton_size(model, len(model.clips))
+
+
 def strip_times(model_a: Model, clip_a: int, model_b: Model, clip_b: int) -> list[float]:
     """The error strip's sample times (seconds): A's frames over the common
     span, or :data:`STRIP_SAMPLES` evenly spread when there are more."""
-    times = compare.comparison_times(model_a, clip_a, model_b, clip_b,
-                                     fps=_strip_fps(model_a, clip_a, model_b, clip_b))
-    return times
+    return compare.comparison_times(model_a, clip_a, model_b, clip_b,
+                                    fps=_strip_fps(model_a, clip_a, model_b, clip_b))
 
 
 def _strip_fps(model_a: Model, clip_a: int, model_b: Model, clip_b: int) -> float | None:

@@ -160,7 +160,7 @@ def test_a_failed_retarget_shows_the_character_and_one_error(bcn):
 def test_the_source_beside_is_shown_and_measured_at_the_character_s_size(bcn):
     """--retarget M --compare M: B is the motion, matched by the bone map and
     scaled to the character's rest size (BCN is ~1.8 units, CMU ~16)."""
-    from game.analysis.compare import rest_size
+    from game.ui.comparison import rest_size
     view = Viewer(bcn, synchronous=True, retarget=Request(CMU), compare=CMU, beside=True, align="root")
     try:
         comparing = view.ui.comparing

@@ -135,7 +135,6 @@ def export_gltf(model: Model, out: str, clip_key=None, reduce: str | None = None
     roots = _roots(document, nodes)
     meshes = MeshWriter(model, nodes, buffer, document, rest_world, result.warnings)
     roots += meshes.add_all()
-    roots += document.pop("_extra_roots", [])
     name = os.path.splitext(os.path.basename(model.source))[0] or "scene"
     document["scenes"] = [{"name": name, "nodes": common_root(document, roots, f"{name}_root")}]
     for index in clips:

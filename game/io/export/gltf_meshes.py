@@ -60,10 +60,12 @@ class MeshWriter:
         self.warnings = warnings
         self._materials: dict[tuple[int, bool], int] = {}     # (material, textured) -> glTF material
         self._textures: dict[str, int | None] = {}     # image file -> glTF texture
+        self._extra_roots: list[int] = []             # static nodes made for anchors: scene roots
         self.morph_nodes: dict[int, int] = {}          # model mesh index -> its node (weights channels)
 
     def add_all(self) -> list[int]:
-        """Every mesh; returns the node indices to put at the scene root."""
+        """Every mesh; returns the node indices to put at the scene root (the
+        mesh nodes there, then the static nodes made for anchors)."""
         roots = []
         for index, mesh in enumerate(self.model.meshes):
             if len(mesh.faces) == 0 or len(mesh.vertices) == 0:
@@ -84,7 +86,7 @@ class MeshWriter:
                 roots += self._rigid(mesh, node)
             if mesh.morph_count:
                 self.morph_nodes[index] = len(self.document["nodes"]) - 1
-        return roots
+        return roots + self._extra_roots
 
     def _targets(self, mesh: Mesh) -> list[dict]:
         """One glTF morph target per target of ``mesh``: its POSITION deltas
@@ -184,7 +186,7 @@ class MeshWriter:
         if not np.allclose(matrix, np.eye(4)):
             node["matrix"] = column_major(matrix)
         index = self._append("nodes", node)
-        self.document.setdefault("_extra_roots", []).append(index)
+        self._extra_roots.append(index)
         return index
 
     # --- rigid meshes
