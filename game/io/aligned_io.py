@@ -4,7 +4,8 @@ The model cache's entries (:mod:`game.io.cache.container`) and the import
 worker's hand-over files (:mod:`game.io.worker.transport`) both hold many
 arrays, each starting at a multiple of :data:`ALIGN` bytes (so a reader's
 views onto them are aligned), and write them with ``os.writev`` without
-copying the arrays.
+copying the arrays.  :func:`replace_atomically` writes a whole file through
+a temporary one and a rename (the cache's entries, the glTF export).
 """
 from __future__ import annotations
 
@@ -45,3 +46,28 @@ def write_all(fd: int, pieces: list, problem: str = "short write") -> None:
         written += os.writev(fd, pieces[start:start + _BATCH])
     if written != expected:
         raise OSError(problem)
+
+
+def replace_atomically(path: str, pieces: list, prefix: str, mode: int | None = None) -> None:
+    """Write ``pieces`` (:func:`write_all`) to a new temporary file named
+    ``prefix...`` beside ``path``, then rename it over ``path``: readers see
+    the old file or the whole new one, never part of it.  On any failure
+    the temporary file is removed and the error raised (OSError for the
+    file system's).  ``mode``: the permission bits the file gets (None:
+    mkstemp's owner-only 0600)."""
+    import tempfile  # only when writing
+    fd, temp = tempfile.mkstemp(prefix=prefix, dir=os.path.dirname(os.path.abspath(path)))
+    try:
+        try:
+            write_all(fd, pieces)
+        finally:
+            os.close(fd)
+        if mode is not None:
+            os.chmod(temp, mode)
+        os.replace(temp, path)
+    except BaseException:
+        try:
+            os.unlink(temp)
+        except OSError:
+            pass
+        raise

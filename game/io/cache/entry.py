@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 from game.anim.clip_library import attach, attached
-from game.io.aligned_io import write_all
+from game.io.aligned_io import replace_atomically
 from game.io.cache import codec, container, fingerprint
 from game.io.cache.container import CacheError
 
@@ -98,21 +98,7 @@ def _encode_library(library, arrays: codec.Arrays):
 
 def _write_atomically(entry: str, pieces: list) -> None:
     """Write ``pieces`` to a temporary file beside ``entry``, then rename it over ``entry``."""
-    folder = os.path.dirname(entry)
-    import tempfile  # only when writing
-    fd, temp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-", dir=folder)
-    try:
-        try:
-            write_all(fd, pieces)
-        finally:
-            os.close(fd)
-        os.replace(temp, entry)
-    except BaseException:
-        try:
-            os.unlink(temp)
-        except OSError:
-            pass
-        raise
+    replace_atomically(entry, pieces, f"{TEMP_PREFIX}{os.getpid()}-")
 
 
 def note(message: str, *args) -> None:

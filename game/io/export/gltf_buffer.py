@@ -12,11 +12,11 @@ import base64
 import json
 import os
 import struct
-import tempfile
 
 import numpy as np
 
 from game.core.errors import OutputError
+from game.io.aligned_io import replace_atomically
 
 FLOAT, UINT32, UINT16, UINT8 = 5126, 5125, 5123, 5121
 COMPONENTS = {FLOAT: np.dtype("<f4"), UINT32: np.dtype("<u4"), UINT16: np.dtype("<u2"), UINT8: np.dtype("u1")}
@@ -102,14 +102,6 @@ def write_atomically(out: str, data: bytes) -> None:
     if os.path.isdir(out):
         raise OutputError(out, "cannot write the export: it is a folder")
     try:
-        handle, temporary = tempfile.mkstemp(prefix=".export-", suffix=".part", dir=folder)
+        replace_atomically(out, [data], ".export-", mode=0o644)
     except OSError as exc:
-        raise OutputError(out, f"cannot write the export ({exc.strerror})") from exc
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, out)
-    except OSError as exc:
-        os.unlink(temporary)
-        raise OutputError(out, f"cannot write the export ({exc.strerror})") from exc
+        raise OutputError(out, f"cannot write the export ({exc.strerror or exc})") from exc
