@@ -99,9 +99,10 @@ class RenderSystem:
                                   _text_floor(ui))
         if camera is not None:
             view_proj = camera_math.projection_matrix(camera, width / height) @ camera_math.view_matrix(camera)
-            self._draw_3d(camera, overlays, view_proj, ui)
+            characters = self._characters(ui)
+            self._draw_3d(camera, overlays, view_proj, ui, characters)
             selected = ui.selected_joint() if ui is not None else -1
-            self.text.draw_labels(overlays, self._characters(ui), self.skeleton_looks, view_proj, width,
+            self.text.draw_labels(overlays, characters, self.skeleton_looks, view_proj, width,
                                   height, selected)
         self.text.draw(overlays, width, height, hud_text, status, profile)
         if ui is not None and overlays is not None:
@@ -128,9 +129,9 @@ class RenderSystem:
         self.ghosts.draw_tinted(view_proj, camera, overlays, group, group, tints, self.mesh_looks,
                                 self.skeleton_looks)
 
-    def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray, ui) -> None:
-        """The depth-tested passes, in their order (``view_proj``: world -> clip)."""
-        characters = self._characters(ui)
+    def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray, ui, characters: list) -> None:
+        """The depth-tested passes, in their order (``view_proj``: world -> clip;
+        ``characters``: the groups drawn as characters, :meth:`_characters`)."""
         with gl_draw.depth_tested():
             self.lines.update_grid(camera)
             if overlays.grid:
