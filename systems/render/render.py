@@ -129,7 +129,8 @@ class RenderSystem:
         self.ghosts.draw_tinted(view_proj, camera, overlays, group, group, tints, self.mesh_looks,
                                 self.skeleton_looks)
 
-    def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray, ui, characters: list) -> None:
+    def _draw_3d(self, camera: Camera, overlays: Overlays, view_proj: np.ndarray, ui,
+                 characters: list) -> None:
         """The depth-tested passes, in their order (``view_proj``: world -> clip;
         ``characters``: the groups drawn as characters, :meth:`_characters`)."""
         with gl_draw.depth_tested():
